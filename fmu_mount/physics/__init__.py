@@ -1,0 +1,14 @@
+"""Physics core of fmu-mount.
+
+Imports nothing else from the project and needs only numpy at run time,
+because a copy of this package ships inside every FMU (scipy is imported
+lazily by the exact-discretisation references only).
+"""
+from ._checks import ParameterError, check_choice, check_int, check_real, check_vector
+from .channels import (DESIGN_DESCRIPTIONS, DESIGN_GROUPS, DESIGNS, RESISTANCE_LAWS, Channel,
+                       channels_from_geometry, design_channels, resistance)
+from .integrators import EULER, HEUN, INTEGRATORS, RK4, Integrator, get_integrator, integrate
+from .linear import LinearSystem, exact_response
+from .mount import HydraulicMount, MountStepper, loss_angle_deg
+from .parameters import (CHANNEL_DEFAULTS, UNITS, DecouplerParameters, MountParameters,
+                         QuarterCarParameters, Spec)
