@@ -53,9 +53,21 @@ def _softplus(z: float) -> float:
     return max(z, 0.0) + math.log1p(math.exp(-abs(z)))
 
 
+def _sigmoid(z: float) -> float:
+    if z >= 0:
+        return 1.0 / (1.0 + math.exp(-z))
+    e = math.exp(z)
+    return e / (1.0 + e)
+
+
 def smooth_stop(u: float, width: float) -> float:
     """Dimensionless smooth dead-zone phi(u): ~0 for |u| < 1, slope 1 beyond (see DecouplerParameters)."""
     return width * (_softplus((u - 1.0) / width) - _softplus((-u - 1.0) / width))
+
+
+def stop_engagement(u: float, width: float) -> float:
+    """phi'(u) in [0, 1]: how far the stop is engaged (0 in the free travel, 1 beyond it)."""
+    return _sigmoid((u - 1.0) / width) + _sigmoid((-u - 1.0) / width)
 
 
 @dataclass(frozen=True)
@@ -179,7 +191,9 @@ class HydraulicMount:
             qd, Vd = y[n + 1], y[n + 2]
             stop = 0.0
             if d.mode == "limited":
-                stop = d.stop_stiffness * d.free_volume * smooth_stop(Vd / d.free_volume, d.closure_width)
+                u = Vd / d.free_volume
+                stop = (d.stop_stiffness * d.free_volume * smooth_stop(u, d.closure_width)
+                        + self._stop_damping * stop_engagement(u, d.closure_width) * qd)
             dy[n + 1] = (dp - d.R_d * qd - stop) / d.I_d
             dy[n + 2] = qd
             total += qd
@@ -211,6 +225,12 @@ class HydraulicMount:
         y = np.zeros(self.n_states)
         y[0] = p.A_p * x / (1.0 + p.C_u * c)
         return y
+
+    @property
+    def _stop_damping(self) -> float:
+        """Resistance of the engaged stop, 2 zeta sqrt(stop_stiffness I_d) (kg/(s m^4))."""
+        d = self.decoupler
+        return 2.0 * d.stop_damping_ratio * math.sqrt(d.stop_stiffness * d.I_d)
 
     @property
     def _I(self):

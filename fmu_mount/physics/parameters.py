@@ -170,7 +170,11 @@ class DecouplerParameters(_Validated):
       ``w = closure_width``: nearly zero inside the free travel, slope
       ``stop_stiffness`` beyond it, infinitely differentiable (so a
       fixed-step RK4 keeps its order) and of bounded stiffness (so the step
-      needed stays fixed).  This makes the mount amplitude-dependent.
+      needed stays fixed).  Where engaged (``phi'(u)``, 0 in the free travel,
+      1 beyond) the stop also adds the resistance
+      ``2 stop_damping_ratio sqrt(stop_stiffness I_d)``: without it the
+      closed decoupler rings at its stop (about 590 Hz, 2 % damping).  This
+      makes the mount amplitude-dependent.
     """
 
     _SPEC_LIST = (
@@ -184,6 +188,9 @@ class DecouplerParameters(_Validated):
              "free travel (limited mode)", "assumption: about 30 x 1/C_u, closes the decoupler", 0.0),
         Spec("closure_width", 0.1, "1", "width of the smooth closure as a fraction of the free volume "
              "(limited mode)", "assumption", 0.0, False, 1.0),
+        Spec("stop_damping_ratio", 0.5, "1", "damping ratio of the decoupler against its stop (limited "
+             "mode): the stop adds a resistance 2 zeta sqrt(stop_stiffness I_d) where engaged",
+             "assumption: an elastomer-lined stop absorbs the impact", 0.0, True),
     )
     mode: str = "off"
     I_d: float = 7.5e4
@@ -191,6 +198,7 @@ class DecouplerParameters(_Validated):
     free_volume: float = 1.0e-7
     stop_stiffness: float = 1.0e12
     closure_width: float = 0.1
+    stop_damping_ratio: float = 0.5
 
 
 @dataclass(frozen=True)

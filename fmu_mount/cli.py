@@ -1,0 +1,190 @@
+"""The ``fmu-mount`` command.
+
+Machine-readable results go to stdout; errors go to stderr as one line
+``fmu-mount: error: ...`` with exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+
+import numpy as np
+
+from .physics import (DESIGNS, Channel, DecouplerParameters, HydraulicMount, MountParameters,
+                      ParameterError, channels_from_geometry, design_channels)
+from .physics.equivalent import EquivalentModel
+
+EXIT_USAGE = 2
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit code 2."""
+
+
+def _pair(text: str, what: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise CliError(f"--{what} {text!r}: expected two comma-separated numbers")
+    try:
+        return float(parts[0]), float(parts[1])
+    except ValueError:
+        raise CliError(f"--{what} {text!r}: expected two comma-separated numbers") from None
+
+
+def _overrides(items) -> dict:
+    out = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise CliError(f"--set {item!r}: expected NAME=VALUE, NAME one of {', '.join(MountParameters.SPECS)}")
+        if name not in MountParameters.SPECS:
+            raise CliError(f"--set {item!r}: unknown parameter {name!r}; allowed: {', '.join(MountParameters.SPECS)}")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise CliError(f"--set {item!r}: value {value!r} is not a number") from None
+    return out
+
+
+def _add_mount_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("mount")
+    g.add_argument("--design", choices=sorted(DESIGNS), help="catalogue design C1-C9 (default C1)")
+    g.add_argument("--channel", action="append", metavar="AREA,LENGTH",
+                   help="custom channel by geometry (m^2, m); repeat for parallel channels")
+    g.add_argument("--channel-ir", action="append", metavar="INERTANCE,RESISTANCE",
+                   help="custom channel by inertance (kg/m^4) and resistance (kg/(s m^4)); repeatable")
+    g.add_argument("--resistance-law", default="poiseuille", choices=("poiseuille", "paper"),
+                   help="channel resistance law (default poiseuille; 'paper' reproduces the paper's xi2)")
+    g.add_argument("--decoupler", default="off", choices=("off", "linear"),
+                   help="decoupler model for frequency responses (default off)")
+    g.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a mount parameter in SI units, e.g. --set C_L=3e-9")
+
+
+def mount_from_args(args) -> HydraulicMount:
+    params = MountParameters(**_overrides(args.set))
+    chans = []
+    if args.channel:
+        chans += list(channels_from_geometry([_pair(c, "channel") for c in args.channel], rho=params.rho,
+                                             eta=params.eta, law=args.resistance_law))
+    if args.channel_ir:
+        chans += [Channel(*_pair(c, "channel-ir")) for c in args.channel_ir]
+    if chans and args.design:
+        raise CliError("--design and --channel/--channel-ir exclude each other: give one channel set")
+    if not chans:
+        chans = design_channels(args.design or "C1", rho=params.rho, eta=params.eta, law=args.resistance_law)
+    return HydraulicMount(params, tuple(chans), DecouplerParameters(mode=args.decoupler))
+
+
+def cmd_stiffness(args) -> int:
+    if not (math.isfinite(args.f_min) and math.isfinite(args.f_max) and 0 <= args.f_min < args.f_max):
+        raise CliError(f"--f-min {args.f_min} / --f-max {args.f_max}: need 0 <= f-min < f-max (Hz)")
+    if args.points < 2:
+        raise CliError(f"--points {args.points}: need at least 2")
+    mount = mount_from_args(args)
+    f = (np.geomspace if args.log else np.linspace)(args.f_min if not args.log or args.f_min > 0 else 0.01,
+                                                    args.f_max, args.points)
+    K = mount.dynamic_stiffness(f)
+    w = csv.writer(sys.stdout, lineterminator="\n")
+    w.writerow(["frequency_hz", "dynamic_stiffness_n_per_m", "loss_angle_deg"])
+    for fk, Kk, ak in zip(f, np.abs(K), mount.loss_angle_deg(f)):
+        w.writerow([f"{fk:.10g}", f"{Kk:.10g}", f"{ak:.10g}"])
+    return 0
+
+
+def design_summary(mount: HydraulicMount) -> dict:
+    eqm = EquivalentModel.from_mount(mount)
+    return {
+        "channels": [{"area_m2": c.area, "length_m": c.length, "inertance_kg_per_m4": c.inertance,
+                      "resistance_kg_per_s_m4": c.resistance} for c in mount.channels],
+        "static_stiffness_n_per_m": mount.params.static_stiffness,
+        "equivalent": eqm.as_dict(),
+    }
+
+
+def cmd_design(args) -> int:
+    if args.name:
+        if args.design and args.design != args.name:
+            raise CliError(f"design {args.name!r} and --design {args.design!r} disagree: give one")
+        args.design = args.name
+    mount = mount_from_args(args)
+    info = {"design": args.design or ("custom" if (args.channel or args.channel_ir) else "C1"),
+            "resistance_law": args.resistance_law, **design_summary(mount)}
+    # flat keys for scripts: I_eq, R_eq, omega2_rad_s, xi2 ...
+    info.update(info["equivalent"])
+    if args.json:
+        json.dump(info, sys.stdout, indent=2, allow_nan=False, default=_json_default)
+        sys.stdout.write("\n")
+    else:
+        for k, v in info.items():
+            if k not in ("channels", "equivalent"):
+                print(f"{k:28s} {v}")
+        for i, c in enumerate(info["channels"], 1):
+            print(f"channel {i}: " + ", ".join(f"{k}={v:.6g}" for k, v in c.items() if v is not None))
+    return 0
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    raise TypeError(type(o))
+
+
+def cmd_report(args) -> int:
+    from .report.stiffness import write_report
+
+    _check_output_dir(args.output)
+    for path in write_report(args.output, law=args.resistance_law):
+        print(path)
+    return 0
+
+
+def _check_output_dir(path) -> None:
+    import os
+    from pathlib import Path
+
+    p = Path(path)
+    probe = p if p.exists() else next((q for q in p.parents if q.exists()), Path("."))
+    if p.exists() and not p.is_dir():
+        raise CliError(f"output folder {str(p)!r} exists and is not a folder")
+    if not os.access(probe, os.W_OK):
+        raise CliError(f"output folder {str(p)!r} is not writable")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="fmu-mount", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("stiffness", help="exact dynamic stiffness and loss angle as CSV")
+    _add_mount_options(p)
+    p.add_argument("--f-min", type=float, default=1.0, help="lowest frequency (Hz, default 1)")
+    p.add_argument("--f-max", type=float, default=50.0, help="highest frequency (Hz, default 50)")
+    p.add_argument("--points", type=int, default=50, help="number of frequencies (default 50)")
+    p.add_argument("--log", action="store_true", help="logarithmic spacing")
+    p.set_defaults(func=cmd_stiffness)
+    p = sub.add_parser("design", help="a design's channels and equivalent-model values")
+    p.add_argument("name", nargs="?", choices=sorted(DESIGNS), help="catalogue design (same as --design)")
+    _add_mount_options(p)
+    p.add_argument("--json", action="store_true", help="JSON output")
+    p.set_defaults(func=cmd_design)
+    p = sub.add_parser("report", help="stiffness report of the nine designs (CSV, JSON, PNG, Markdown)")
+    p.add_argument("-o", "--output", default="results", help="output folder (default results)")
+    p.add_argument("--resistance-law", default="poiseuille", choices=("poiseuille", "paper"))
+    p.set_defaults(func=cmd_report)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (CliError, ParameterError) as exc:
+        print(f"fmu-mount: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

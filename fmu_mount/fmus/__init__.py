@@ -1,0 +1,36 @@
+"""The FMU slaves: one pythonfmu ``Fmi2Slave`` per file, variables and stepping only.
+
+Every script has a unique file stem and class name (pythonfmu imports the
+script by its stem, and a shared stem or class makes one FMU silently run
+another's code).  The slaves import nothing from ``fmu_mount``: at run time
+they load the copy of :mod:`fmu_mount.physics` that ``fmu_mount.build``
+ships in each FMU's ``resources/`` as the package :data:`PHYSICS_PACKAGE`.
+
+Each slave module also declares, as plain constants the builder reads,
+``MODEL_NAME``, ``INPUTS``, ``OUTPUT_DEPENDENCIES`` (output -> {input:
+dependenciesKind}) and ``INITIAL_DEPENDENCIES`` (output -> inputs it depends
+on in Initialization Mode, besides the parameters).
+"""
+from pathlib import Path
+
+__all__ = ["SLAVES", "PHYSICS_PACKAGE", "START_VALUES_FILE", "script_path", "MODELS"]
+
+HERE = Path(__file__).resolve().parent
+
+# model name (= class name = modelIdentifier) -> script stem
+SLAVES = {
+    "HydraulicMount": "hydraulic_mount_fmu",
+    "QuarterCar": "quarter_car_fmu",
+    "RoadProfile": "road_profile_fmu",
+}
+MODELS = tuple(SLAVES)
+
+# Name of the physics package inside resources/, and of the optional file of
+# start-value overrides (design variants); each slave repeats these names.
+PHYSICS_PACKAGE = "fmu_mount_physics"
+START_VALUES_FILE = "start_values.json"
+
+
+def script_path(model: str) -> Path:
+    """The slave script of ``model`` (one of :data:`MODELS`)."""
+    return HERE / f"{SLAVES[model]}.py"

@@ -1,0 +1,363 @@
+"""HydraulicMount: the n-channel hydraulic engine mount as an FMI 2.0 co-simulation slave.
+
+Thin slave: it declares variables and steps; every equation comes from the
+copy of ``fmu_mount.physics`` shipped in this FMU's ``resources/`` as the
+package ``fmu_mount_physics`` (imported from there under a per-FMU module
+name, so no installed fmu_mount, and no other FMU's copy, is ever used).
+
+Conventions (see docs/fmus.md):
+
+* Inputs ``x`` (m) and ``v`` (m/s).  Over a communication step
+  ``[t_k, t_k + dt]`` the displacement follows the first-order hold
+  ``x(t_k + tau) = x_k + v_k tau`` (``MountStepper.advance``).
+* Direct feedthrough: ``F`` and ``p1`` are computed when read, from the
+  current state and the current displacement and rate, so a value read after
+  the master sets new inputs reflects them.
+* Outputs after a step: the internal displacement becomes the held
+  ``x_k + v_k dt`` (the hold's value at the new time) and stays so until the
+  master sets ``x`` again; the input variable ``x`` itself is never changed
+  by the FMU (reading it returns the value the master set).
+* FMU state (get/set/serialize) covers parameters, inputs, the held
+  displacement, time and the full ODE state, so a restored run repeats bit
+  for bit.
+
+pythonfmu (0.7.0) finds the slave class with the regex
+``^class (\\w+)\\(\\s*Fmi2Slave\\s*\\)\\s*:``: keep the declaration below on
+one line, deriving directly from Fmi2Slave.  No ``from __future__`` import
+either (pythonfmu may prepend code to this file).
+"""
+import hashlib
+import importlib
+import importlib.util
+import json
+import math
+import os
+import sys
+
+import numpy as np
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+MODEL_NAME = "HydraulicMount"
+PHYSICS_PACKAGE = "fmu_mount_physics"
+START_VALUES_FILE = "start_values.json"
+N_MAX = 4
+INPUTS = ("x", "v")
+# Direct dependencies of each output on the inputs at communication points,
+# with their FMI dependenciesKind (F = K_r x + B_r v + A_p (A_p x - V)/C_u is
+# linear in x and v with fixed-parameter factors; p1 = (A_p x - V)/C_u).
+OUTPUT_DEPENDENCIES = {
+    "F": {"x": "fixed", "v": "fixed"},
+    "p1": {"x": "fixed"},
+    "p2": {},
+    **{f"q_channel[{k}]": {} for k in range(1, N_MAX + 1)},
+    "q_d": {},
+    "V_d": {},
+}
+# Inputs each output depends on in Initialization Mode (besides the parameters):
+# with initial_state = "equilibrium" the initial state is a function of x.
+INITIAL_DEPENDENCIES = {"F": ("x", "v"), "p1": ("x",), "p2": ("x",)}
+
+
+def _load_physics(resources):
+    """Import the physics package shipped in ``resources`` under a name unique to that folder.
+
+    pythonfmu puts ``resources`` on ``sys.path``, but a plain ``import
+    fmu_mount_physics`` would be cached process-wide: a second FMU (or a
+    second extraction of this one) would silently run the first copy, whose
+    folder may already be deleted.  Loading by location under a name derived
+    from the folder keeps each FMU on its own copy.
+    """
+    if not resources:
+        raise RuntimeError(f"{MODEL_NAME}: no resources folder given; the physics ships in resources/")
+    pkg_dir = os.path.realpath(os.path.join(resources, PHYSICS_PACKAGE))
+    init = os.path.join(pkg_dir, "__init__.py")
+    if not os.path.isfile(init):
+        raise RuntimeError(f"{MODEL_NAME}: {init} is missing; the FMU was built without its physics")
+    key = PHYSICS_PACKAGE + "_" + hashlib.sha1(
+        f"{pkg_dir}:{os.stat(init).st_mtime_ns}".encode()).hexdigest()[:16]
+    mod = sys.modules.get(key)
+    if mod is None:
+        spec = importlib.util.spec_from_file_location(key, init, submodule_search_locations=[pkg_dir])
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[key] = mod
+        try:
+            spec.loader.exec_module(mod)
+        except BaseException:
+            del sys.modules[key]
+            raise
+    return mod
+
+
+def _start_overrides(resources):
+    """Start values written by the builder for a design variant (resources/start_values.json)."""
+    path = os.path.join(resources, START_VALUES_FILE) if resources else ""
+    if path and os.path.isfile(path):
+        with open(path) as f:
+            return json.load(f)
+    return {}
+
+
+def _with_attributes(var, **attrs):
+    """Add FMI attributes pythonfmu does not write (unit, min, max) to ``var``'s type element."""
+    attrs = {k: v for k, v in attrs.items() if v is not None}
+    to_xml = var.to_xml
+
+    def to_xml_with_attributes():
+        el = to_xml()
+        for k, v in attrs.items():
+            el[0].set(k, v if isinstance(v, str) else (str(v) if isinstance(v, int) else f"{v:.16g}"))
+        return el
+
+    var.to_xml = to_xml_with_attributes
+    return var
+
+
+def _range_text(spec):
+    """The allowed range of a physics Spec, as words for a description."""
+    parts = []
+    if spec.minimum is not None:
+        parts.append(f"{'>=' if spec.min_inclusive else '>'} {spec.minimum:g}")
+    if spec.maximum is not None:
+        parts.append(f"<= {spec.maximum:g}")
+    text = "must be " + " and ".join(parts) if parts else ""
+    if spec.allow_inf:
+        text += " (inf allowed)"
+    return text
+
+
+def _describe(text, unit, spec=None):
+    unit_text = "dimensionless" if unit == "1" else unit
+    extra = _range_text(spec) if spec is not None else ""
+    return f"{text} [{unit_text}]" + (f"; {extra}" if extra else "")
+
+
+class HydraulicMount(Fmi2Slave):
+    author = "fmu-mount"
+    description = ("Hydraulic engine mount with 1-4 parallel inertia channels and an optional decoupler "
+                   "(Lin 2023). Inputs x (top minus base, m) and v (m/s); over a step x follows the "
+                   "first-order hold x(t_k + tau) = x_k + v_k tau. F (transmitted force, tension positive) "
+                   "and p1 have direct feedthrough from x and v; after a step, outputs use the held "
+                   "x_k + v_k dt until the master sets x again.")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.001)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        phys = self._phys = _load_physics(self.resources)
+        self._ParameterError = phys.ParameterError
+        MP, DP = phys.MountParameters, phys.DecouplerParameters
+        geo = phys.CHANNEL_DEFAULTS
+
+        # ---- parameters: (kind, FMI name, default, description, unit, min, max); values in _par
+        self._par = {}
+        decoupler_names = {"mode": "decoupler_mode", "free_volume": "decoupler_free_volume",
+                           "stop_stiffness": "decoupler_stop_stiffness",
+                           "closure_width": "decoupler_closure_width"}
+        self._mount_fields = {name: name for name in MP.SPECS}
+        self._decoupler_fields = {f: decoupler_names.get(f, f) for f in DP.SPECS}
+        param_vars = []
+        for field, spec in list(MP.SPECS.items()) + list(DP.SPECS.items()):
+            fmi_name = self._mount_fields.get(field) if field in MP.SPECS else self._decoupler_fields[field]
+            if spec.kind == "choice":
+                desc = f"{spec.description}; one of: " + ", ".join(spec.choices)
+                param_vars.append(("string", fmi_name, spec.default, desc, None, None, None))
+            else:
+                param_vars.append(("real", fmi_name, spec.default, _describe(
+                    spec.description + (" (decoupler)" if field in DP.SPECS else ""), spec.unit, spec),
+                    spec.unit, spec.minimum, spec.maximum))
+        param_vars.append(("integer", "n_channels", 1,
+                           f"number of parallel inertia channels used (1..{N_MAX}); channel[k] for "
+                           f"k > n_channels is ignored", None, 1, N_MAX))
+        for k in range(1, N_MAX + 1):
+            for attr in ("area", "length"):
+                spec = geo[attr]
+                param_vars.append(("real", f"channel[{k}].{attr}", spec.default, _describe(
+                    f"{spec.description.replace('one inertia channel', f'inertia channel {k}')} "
+                    f"(used when n_channels >= {k})", spec.unit, spec), spec.unit, spec.minimum,
+                    spec.maximum))
+        param_vars.append(("string", "resistance_law", "poiseuille",
+                           "channel resistance law: poiseuille (laminar Hagen-Poiseuille, R = 8 pi eta L/A^2) "
+                           "or paper (R = pi^3 eta L/(2 A^2), reproduces Lin 2023's damping ratios)",
+                           None, None, None))
+        param_vars.append(("string", "initial_state", "zero",
+                           "initial state: zero (states zero, chambers unloaded: the static equilibrium at "
+                           "x = 0) or equilibrium (static equilibrium at the x set at initialisation)",
+                           None, None, None))
+        param_vars.append(("real", "internal_step", 1e-4, _describe(
+            "maximum internal RK4 substep; a communication step is split into equal substeps no longer "
+            "than this", "s") + "; must be > 0", "s", 0.0, None))
+        overrides = _start_overrides(self.resources)
+        unknown = sorted(set(overrides) - {p[1] for p in param_vars})
+        if unknown:
+            raise RuntimeError(f"{MODEL_NAME}: {START_VALUES_FILE} names unknown parameters {unknown}")
+
+        # ---- inputs
+        self.x = 0.0
+        self.v = 0.0
+        self._x_now = 0.0  # displacement used by the outputs: x, or the held x + v dt after a step
+        self._t = 0.0
+        self._initialized = False
+        self._model = None  # (mount, stepper) for the current parameters; None when they changed
+        self._y = None
+        self._cache = None
+        self.register_variable(_with_attributes(Real(
+            "x", causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, start=0.0,
+            description="relative displacement of the mount, top minus base [m]; held as x + v*tau over "
+                        "a communication step (first-order hold)",
+            getter=lambda: self.x, setter=self._set_x), unit="m"), nested=False)
+        self.register_variable(_with_attributes(Real(
+            "v", causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, start=0.0,
+            description="rate of x [m/s]; slope of the first-order hold and input of the rubber damping "
+                        "B_r v",
+            getter=lambda: self.v, setter=self._set_v), unit="m/s"), nested=False)
+
+        # ---- outputs
+        def out(name, unit, desc, getter):
+            self.register_variable(_with_attributes(Real(
+                name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                description=desc, getter=getter), unit=unit), nested=False)
+
+        out("F", "N", "transmitted force F = K_r x + B_r v + A_p p1 [N], tension positive; direct "
+            "feedthrough from x and v", self._force)
+        out("p1", "Pa", "upper-chamber pressure [Pa]; direct feedthrough from x", lambda: self._outputs()[1])
+        out("p2", "Pa", "lower-chamber pressure [Pa]", lambda: self._outputs()[2])
+        for k in range(1, N_MAX + 1):
+            out(f"q_channel[{k}]", "m3/s", f"volume flow through inertia channel {k}, upper to lower "
+                f"chamber [m3/s]; 0 when n_channels < {k}", lambda k=k: self._q_channel(k))
+        out("q_d", "m3/s", "volume flow through the decoupler, upper to lower chamber [m3/s]; 0 when "
+            "decoupler_mode is off", lambda: self._decoupler_output(0))
+        out("V_d", "m3", "volume displaced by the decoupler [m3]; 0 when decoupler_mode is off",
+            lambda: self._decoupler_output(1))
+
+        # ---- parameters
+        for kind, name, default, desc, unit, minimum, maximum in param_vars:
+            value = overrides.get(name, default)
+            self._par[name] = int(value) if kind == "integer" else value
+            common = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                          description=desc, getter=lambda n=name: self._par[n],
+                          setter=lambda val, n=name: self._set_parameter(n, val))
+            if kind == "real":
+                var = _with_attributes(Real(name, start=value, **common), unit=unit, min=minimum,
+                                       max=maximum)
+            elif kind == "integer":
+                var = _with_attributes(Integer(name, start=value, **common), min=minimum, max=maximum)
+            else:
+                var = String(name, start=value, **common)
+            self.register_variable(var, nested=False)
+
+    # ------------------------------------------------------------ set-up
+    def _set_parameter(self, name, value):
+        if self._initialized:
+            raise RuntimeError(f"{MODEL_NAME}: parameter '{name}' is fixed: it cannot be changed after "
+                               "initialisation")
+        self._par[name] = value
+        self._model = None
+        self._cache = None
+
+    def _build(self):
+        """(mount, stepper) for the current parameters, validated by the physics."""
+        if self._model is not None:
+            return self._model
+        phys = self._phys
+        p = self._par
+        n = phys.check_int("n_channels", p["n_channels"], minimum=1, maximum=N_MAX)
+        law = phys.check_choice("resistance_law", p["resistance_law"], phys.RESISTANCE_LAWS)
+        phys.check_choice("initial_state", p["initial_state"], ("zero", "equilibrium"))
+        params = phys.MountParameters(**{f: p[n_] for f, n_ in self._mount_fields.items()})
+        decoupler = phys.DecouplerParameters(**{f: p[n_] for f, n_ in self._decoupler_fields.items()})
+        geometry = [(p[f"channel[{k}].area"], p[f"channel[{k}].length"]) for k in range(1, n + 1)]
+        mount = phys.HydraulicMount.from_geometry(geometry, law=law, params=params, decoupler=decoupler)
+        stepper = mount.stepper(p["internal_step"])
+        self._model = (mount, stepper)
+        return self._model
+
+    def _initial_state(self, mount):
+        if self._par["initial_state"] == "equilibrium":
+            return mount.equilibrium_state(self._x_now)
+        return np.zeros(mount.n_states)
+
+    def _state(self):
+        """(mount, state) now; before initialisation the initial state for the current x."""
+        mount, _ = self._build()
+        if self._initialized:
+            return mount, self._y
+        return mount, self._initial_state(mount)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t = float(start_time)
+
+    def exit_initialization_mode(self):
+        try:
+            mount, _ = self._build()
+        except Exception as e:  # ParameterError names the parameter, value, unit and range
+            self.log(f"{MODEL_NAME}: invalid parameters: {e}", Fmi2Status.error)
+            raise
+        self._y = self._initial_state(mount)
+        self._initialized = True
+        self._cache = None
+
+    # ------------------------------------------------------------ inputs
+    def _set_x(self, value):
+        self.x = float(value)
+        self._x_now = self.x
+        self._cache = None
+
+    def _set_v(self, value):
+        self.v = float(value)
+        self._cache = None
+
+    # ------------------------------------------------------------ outputs
+    def _force(self):
+        mount, y = self._state()
+        return mount.force(y, self._x_now, self.v)
+
+    def _outputs(self):
+        if self._cache is None:
+            mount, y = self._state()
+            self._cache = mount.outputs(y, self._x_now, self.v)
+        return self._cache
+
+    def _q_channel(self, k):
+        n = self._build()[0].n_channels
+        return float(self._outputs()[2 + k]) if k <= n else 0.0
+
+    def _decoupler_output(self, j):
+        n = self._build()[0].n_channels
+        return float(self._outputs()[3 + n + j])
+
+    # ------------------------------------------------------------ stepping
+    def do_step(self, current_time, step_size):
+        if not step_size >= 0.0:
+            self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
+            return False
+        _, stepper = self._build()
+        y = stepper.advance(self._y, self._x_now, self.v, step_size)
+        if not all(math.isfinite(a) for a in y):
+            self.log(f"{MODEL_NAME}: the state is not finite after the step from t = {current_time!r} s "
+                     f"(inputs x = {self._x_now!r} m, v = {self.v!r} m/s): check the inputs and "
+                     f"internal_step = {self._par['internal_step']!r} s", Fmi2Status.error)
+            return False
+        self._y = y
+        # first-order hold: the displacement at the new communication point
+        self._x_now = self._x_now + self.v * step_size
+        self._t = current_time + step_size
+        self._cache = None
+        return True
+
+    # ------------------------------------------------------------ FMU state
+    def _get_fmu_state(self):
+        return {"par": dict(self._par), "x": self.x, "v": self.v, "x_now": self._x_now, "t": self._t,
+                "initialized": self._initialized,
+                "y": None if self._y is None else [float(a) for a in self._y]}
+
+    def _set_fmu_state(self, state):
+        self._initialized = False  # allow restoring the parameters
+        if state["par"] != self._par:
+            self._par = dict(state["par"])
+            self._model = None
+        self.x, self.v, self._x_now, self._t = state["x"], state["v"], state["x_now"], state["t"]
+        self._y = None if state["y"] is None else np.array(state["y"], dtype=float)
+        self._initialized = state["initialized"]
+        if self._initialized:
+            self._build()
+        self._cache = None

@@ -1,0 +1,537 @@
+"""ISO 8608 random road profiles: spectrum, generators and a spectral checker.
+
+Spectrum (ISO 8608; ``../shared/notes/model.md`` section 5).  The one-sided
+displacement PSD of a road of class A..H is::
+
+    G_d(n) = G_d(n0) (n / n0)^-w,     n0 = 0.1 cycles/m,  w = 2 (waviness)
+
+in m^3 (= m^2 per cycle/m), with the geometric-mean G_d(n0) of each class in
+:data:`ROAD_CLASSES` (C: 256e-6 m^3; the class bounds are a factor 2 either
+side).  Several public generators wrongly use the class *upper bound*
+(512e-6 m^3 for C), which is 2x the power and sqrt(2) x the RMS.  The RMS over
+a band [n1, n2] is ``sigma^2 = int G_d dn``; for w = 2,
+``sigma^2 = G_d(n0) n0^2 (1/n1 - 1/n2)`` (:func:`sigma_band`).
+
+Harmonic superposition (:class:`HarmonicRoad`)::
+
+    h(s) = sum_k a_k cos(2 pi n_k s + phi_k),    s = V t
+    n_k  = n_min + (k + 1/2) dn,   dn = 1/length,   k = 0 .. N-1,
+    N    = max(1, floor((n_max - n_min) / dn)),   a_k = sqrt(2 G_d(n_k) dn),
+    phi_k = numpy.random.default_rng(seed).uniform(0, 2 pi, N).
+
+Its long-run mean square is exactly ``sum a_k^2 / 2`` (midpoint rule for the
+integral of G_d, so it approaches ``sigma_band(n_min, n_min + N dn)`` as
+``length`` grows).  The harmonics are spaced by 1/length, but the half-bin
+offset means ``h(s + length) = h(s)`` only when ``n_min*length + 1/2`` is an
+integer, and the mean square over one ``length`` equals ``sum a_k^2/2`` exactly
+only when ``2*n_min*length`` is an integer; otherwise the profile is
+quasi-periodic and those statements hold over long averages
+(:attr:`RoadSpec.period`; e.g. length = 500 m with n_min = 0.011 is periodic,
+the default 400 m is not).
+
+Filtered white noise (:func:`filtered_white_noise`), an Ornstein-Uhlenbeck
+process in time::
+
+    dh/dt = -2 pi n00 V h + 2 pi n0 sqrt(G_d(n0) V) w(t)
+
+Its one-sided spatial PSD is ``G_d(n0) n0^2 / (n00^2 + n^2)`` (the ISO slope
+for n >> n00) only if ``w`` has *one-sided* PSD 1, i.e. intensity 1/2:
+``E[w(t) w(t')] = delta(t - t')/2``, discrete variance ``1/(2 dt)``.  Unit
+intensity (variance ``1/dt``) doubles the PSD.  This was checked numerically
+(tests/physics/test_road.py): variance 1/(2 dt) gives the ISO level to about
+1 %, variance 1/dt gives 2.0 x.  The process is sampled by its exact
+discretisation (an AR(1) recursion), not Euler, and starts from its
+stationary distribution.
+
+Checker (:func:`check_profile`): a Welch estimate S(f) of h(t) (Hann window,
+50 % overlap, one-sided density, the scaling of ``scipy.signal.welch``,
+implemented in numpy by :func:`welch`) converted to ``G(n) = V S(f)`` at
+``n = f / V``, averaged in about-1/3-octave bands and compared with the
+band-averaged target; plus the RMS against :func:`sigma_band`.
+
+This module needs only numpy (a copy of the physics package ships inside
+every FMU).  Determinism: a :class:`RoadSpec` fixes the profile completely
+(PCG64 stream of ``default_rng``, fixed evaluation order), so the same spec
+gives bit-identical values in any process running the same numpy build.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from ._checks import ParameterError, check_choice, check_int, check_real, check_vector
+from .parameters import Spec
+
+__all__ = ["N0", "WAVINESS", "ROAD_CLASSES", "GENERATOR_BAND", "psd", "sigma_band", "RoadSpec",
+           "HarmonicRoad", "filtered_white_noise", "welch", "check_profile"]
+
+N0 = 0.1
+"""Reference spatial frequency n0 of ISO 8608 (cycles/m)."""
+
+WAVINESS = 2.0
+"""ISO 8608 waviness w, the (negative) log-log slope of G_d(n) (1)."""
+
+ROAD_CLASSES = {"A": 16e-6, "B": 64e-6, "C": 256e-6, "D": 1024e-6, "E": 4096e-6,
+                "F": 16384e-6, "G": 65536e-6, "H": 262144e-6}
+"""Geometric-mean G_d(n0) of each ISO 8608 class, m^3 (= m^2/(cycles/m)).
+
+These are the class *centres*; the class bounds are a factor 2 either side.
+Several public generators wrongly use the upper bound (e.g. 512e-6 for C).
+"""
+
+GENERATOR_BAND = (0.011, 2.83)
+"""The ISO 8608 band of spatial frequencies (cycles/m), default of RoadSpec."""
+
+# At most this many float64 elements per temporary array when evaluating the
+# harmonic sum at many times (16 MiB), and at most this many times per chunk.
+_CHUNK_ELEMENTS = 1 << 21
+_CHUNK_TIMES = 4096
+# Upper limit on the number of harmonics (memory and per-step cost).
+MAX_HARMONICS = 1 << 20
+
+
+def _class_value(road_class) -> float:
+    return ROAD_CLASSES[check_choice("road_class", road_class, ROAD_CLASSES)]
+
+
+def psd(n, road_class: str = "C", waviness: float = WAVINESS):
+    """ISO 8608 one-sided displacement PSD ``G_d(n) = G_d(n0) (n/n0)^-w`` (m^3).
+
+    ``n`` is the spatial frequency in cycles/m (scalar or array, finite and
+    > 0).  Returns a float for a scalar ``n``, else an array of its shape.
+    """
+    g0 = _class_value(road_class)
+    w = check_real("waviness", waviness, minimum=0.0, unit="1")
+    arr = np.asarray(n, dtype=float) if not isinstance(n, bool) else None
+    if arr is None or not np.all(np.isfinite(arr)) or not np.all(arr > 0):
+        raise ParameterError("n", n, "finite spatial frequencies > 0 (in cycles/m)", "cycles/m")
+    out = g0 * (arr / N0) ** (-w)
+    return float(out) if out.ndim == 0 else out
+
+
+def sigma_band(road_class: str, n1: float, n2: float, waviness: float = WAVINESS) -> float:
+    """Analytic RMS (m) of an ISO 8608 profile over the band [n1, n2] (cycles/m).
+
+    ``sigma^2 = int_n1^n2 G_d(n) dn = G_d(n0) n0^w (n2^(1-w) - n1^(1-w)) / (1-w)``
+    (``G_d(n0) n0 ln(n2/n1)`` for w = 1; ``G_d(n0) n0^2 (1/n1 - 1/n2)`` for
+    w = 2).  Evaluated as ``G_d(n0) n0^w n1^(1-w) L expm1(x)/x`` with
+    ``L = ln(n2/n1)``, ``x = (1-w) L``, which is exact and free of
+    cancellation near w = 1.
+    """
+    g0 = _class_value(road_class)
+    w = check_real("waviness", waviness, minimum=0.0, unit="1")
+    n1 = check_real("n1", n1, minimum=0.0, unit="cycles/m")
+    n2 = check_real("n2", n2, minimum=n1, unit="cycles/m")
+    log_ratio = math.log(n2 / n1)
+    x = (1.0 - w) * log_ratio
+    factor = 1.0 if x == 0.0 else math.expm1(x) / x
+    var = g0 * N0 ** w * n1 ** (1.0 - w) * log_ratio * factor
+    return math.sqrt(var)
+
+
+_ROAD_SOURCE = "ISO 8608; ../shared/notes/model.md section 5"
+
+
+@dataclass(frozen=True)
+class RoadSpec:
+    """Everything that defines a harmonic ISO 8608 road profile (validated).
+
+    Two equal specs give bit-identical profiles; an FMU rebuilds its profile
+    from these seven values.
+    """
+
+    road_class: str = "C"
+    """ISO 8608 class, 'A' (smoothest) .. 'H' (1)."""
+    speed: float = 20.0
+    """Vehicle speed V, s = V t (m/s)."""
+    length: float = 400.0
+    """Profile length; harmonic spacing dn = 1/length (m)."""
+    seed: int = 0
+    """Seed of numpy.random.default_rng for the phases (1, integer 0 .. 2^31-1)."""
+    n_min: float = GENERATOR_BAND[0]
+    """Lowest spatial frequency of the generator band (cycles/m)."""
+    n_max: float = GENERATOR_BAND[1]
+    """Highest spatial frequency of the generator band (cycles/m)."""
+    waviness: float = WAVINESS
+    """Waviness w, G_d ~ n^-w (1)."""
+
+    SPECS = {s.name: s for s in (
+        Spec("road_class", "C", "1", "ISO 8608 road class A..H", _ROAD_SOURCE, kind="choice",
+             choices=tuple(ROAD_CLASSES)),
+        Spec("speed", 20.0, "m/s", "vehicle speed over the road", "assumption", 0.0),
+        Spec("length", 400.0, "m", "length of the road profile (harmonic spacing 1/length)",
+             "fmu-mount", 0.0),
+        Spec("seed", 0, "1", "seed of the random phases", "fmu-mount", 0, True, 2 ** 31 - 1,
+             kind="int"),
+        Spec("n_min", GENERATOR_BAND[0], "cycles/m", "lowest spatial frequency generated",
+             _ROAD_SOURCE, 0.0),
+        Spec("n_max", GENERATOR_BAND[1], "cycles/m", "highest spatial frequency generated",
+             _ROAD_SOURCE, 0.0),
+        Spec("waviness", WAVINESS, "1", "waviness w of the ISO 8608 spectrum", _ROAD_SOURCE, 0.0),
+    )}
+
+    def __post_init__(self):
+        for f in fields(self):
+            object.__setattr__(self, f.name, self.SPECS[f.name].check(getattr(self, f.name)))
+        if not self.n_max > self.n_min:
+            raise ParameterError("n_max", self.n_max, f"a number > n_min = {self.n_min:g} "
+                                 "(in cycles/m)", "cycles/m")
+        if (self.n_max - self.n_min) * self.length > MAX_HARMONICS:
+            raise ParameterError("length", self.length,
+                                 f"at most {MAX_HARMONICS} harmonics, (n_max - n_min) * length "
+                                 f"<= {MAX_HARMONICS}", "m")
+
+    @property
+    def dn(self) -> float:
+        """Harmonic spacing 1/length (cycles/m)."""
+        return 1.0 / self.length
+
+    @property
+    def n_harmonics(self) -> int:
+        """N = max(1, floor((n_max - n_min) / dn)) (a 1e-9 guard against rounding)."""
+        return max(1, int(math.floor((self.n_max - self.n_min) * self.length + 1e-9)))
+
+    @property
+    def period(self) -> float:
+        """Spatial period of the profile (m): ``length`` if n_min*length + 1/2 is an
+        integer, ``2*length`` if 2*n_min*length is, else ``inf`` (quasi-periodic)."""
+        x = self.n_min * self.length
+        if abs(x + 0.5 - round(x + 0.5)) < 1e-9:
+            return self.length
+        if abs(2.0 * x - round(2.0 * x)) < 1e-9:
+            return 2.0 * self.length
+        return math.inf
+
+    def as_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+class HarmonicRoad:
+    """A road profile h(s) as a sum of N harmonics, evaluated at s = V t.
+
+    Attributes (read-only arrays of length N): ``n`` (n_k, cycles/m),
+    ``amplitude`` (a_k, m), ``phase`` (phi_k, rad), ``omega`` (2 pi n_k V,
+    rad/s).  Scalar and array evaluation share the same operations in the
+    same order, so ``height(t)`` equals ``height(np.array([t]))[0]`` bit for bit.
+    """
+
+    def __init__(self, spec: RoadSpec | None = None):
+        if spec is None:
+            spec = RoadSpec()
+        if not isinstance(spec, RoadSpec):
+            raise ParameterError("spec", spec, "a RoadSpec")
+        self.spec = spec
+        count = spec.n_harmonics
+        dn = spec.dn
+        n = spec.n_min + (np.arange(count) + 0.5) * dn
+        amp = np.sqrt(2.0 * psd(n, spec.road_class, spec.waviness) * dn)
+        phase = np.random.default_rng(spec.seed).uniform(0.0, 2.0 * np.pi, count)
+        omega = 2.0 * np.pi * n * spec.speed
+        self.n = _readonly(n)
+        self.amplitude = _readonly(amp)
+        self.phase = _readonly(phase)
+        self.omega = _readonly(omega)
+        self._amp_omega = _readonly(amp * omega)
+        self._chunk = max(1, min(_CHUNK_TIMES, _CHUNK_ELEMENTS // count))
+
+    def __repr__(self):
+        return f"HarmonicRoad({self.spec!r})"
+
+    @property
+    def n_harmonics(self) -> int:
+        return self.n.size
+
+    @property
+    def sigma(self) -> float:
+        """RMS sqrt(sum a_k^2 / 2) of the profile (m): exact over one ``spec.period``
+        when the profile is periodic, and the long-run RMS in any case."""
+        return math.sqrt(float(np.sum(self.amplitude ** 2)) / 2.0)
+
+    # -- scalar path (one call per FMU step) --------------------------------
+    def _phases(self, t: float) -> np.ndarray:
+        ph = self.omega * t
+        ph += self.phase
+        return ph
+
+    def _height1(self, t: float) -> float:
+        c = np.cos(self._phases(t))
+        c *= self.amplitude
+        return float(c.sum())
+
+    def _rate1(self, t: float) -> float:
+        s = np.sin(self._phases(t))
+        s *= self._amp_omega
+        return -float(s.sum())
+
+    def height_and_rate(self, t):
+        """(h, dh/dt) at time t (s) in one pass; floats for a scalar t, arrays otherwise."""
+        if np.ndim(t) == 0:
+            t = _time(t)
+            ph = self._phases(t)
+            c = np.cos(ph)
+            c *= self.amplitude
+            s = np.sin(ph)
+            s *= self._amp_omega
+            return float(c.sum()), -float(s.sum())
+        return self._evaluate(t, True, True)
+
+    def height(self, t):
+        """Road height h(V t) (m) at time t (s): float for a scalar, array for an array."""
+        if np.ndim(t) == 0:
+            return self._height1(_time(t))
+        return self._evaluate(t, True, False)[0]
+
+    def rate(self, t):
+        """Exact time derivative dh/dt = -V sum a_k 2 pi n_k sin(.) (m/s) at time t (s)."""
+        if np.ndim(t) == 0:
+            return self._rate1(_time(t))
+        return self._evaluate(t, False, True)[1]
+
+    # -- array path ----------------------------------------------------------
+    def _evaluate(self, t, want_h: bool, want_r: bool):
+        t_arr = check_vector("t", np.asarray(t, dtype=float).ravel())
+        shape = np.shape(t)
+        h = np.empty(t_arr.size) if want_h else None
+        r = np.empty(t_arr.size) if want_r else None
+        for i0 in range(0, t_arr.size, self._chunk):
+            tc = t_arr[i0:i0 + self._chunk]
+            ph = np.multiply.outer(tc, self.omega)
+            ph += self.phase
+            if want_h:
+                c = np.cos(ph)
+                c *= self.amplitude
+                h[i0:i0 + tc.size] = c.sum(axis=1)
+            if want_r:
+                np.sin(ph, out=ph)
+                ph *= self._amp_omega
+                r[i0:i0 + tc.size] = ph.sum(axis=1)
+        if want_r:
+            np.negative(r, out=r)
+        return (None if h is None else h.reshape(shape), None if r is None else r.reshape(shape))
+
+    def sample(self, duration: float, dt: float):
+        """(t, h, dh/dt) on the grid t_k = k dt, k = 0 .. floor(duration/dt) (s, m, m/s).
+
+        ``t`` is computed as ``k * dt`` (no running sum), so it matches an FMU
+        that evaluates at ``k * dt`` too.
+        """
+        t = _grid(duration, dt)
+        h, r = self._evaluate(t, True, True)
+        return t, h, r
+
+
+def _time(t) -> float:
+    v = float(t)
+    if not math.isfinite(v):
+        raise ParameterError("t", t, "a finite time (in s)", "s")
+    return v
+
+
+def _grid(duration, dt) -> np.ndarray:
+    duration = check_real("duration", duration, minimum=0.0, unit="s")
+    dt = check_real("dt", dt, minimum=0.0, maximum=duration, unit="s")
+    steps = int(math.floor(duration / dt * (1.0 + 1e-12)))
+    return np.arange(steps + 1) * dt
+
+
+def filtered_white_noise(spec: RoadSpec | None = None, duration: float = 100.0, dt: float = 1e-3,
+                         n00: float = 0.011):
+    """(t, h): an ISO 8608 profile as filtered white noise (slope -2 only), exactly discretised.
+
+    ``dh/dt = -a h + b w(t)`` with ``a = 2 pi n00 V``, ``b = 2 pi n0
+    sqrt(G_d(n0) V)`` and ``w`` of one-sided PSD 1 (intensity 1/2).  Exact
+    sampling: ``h_{k+1} = rho h_k + sigma_s sqrt(1 - rho^2) xi_{k+1}`` with
+    ``rho = exp(-a dt)``, stationary variance ``sigma_s^2 = b^2 / (4 a)``,
+    ``h_0 = sigma_s xi_0``, ``xi = default_rng(spec.seed).standard_normal``.
+    One-sided spatial PSD: ``G_d(n0) n0^2 / (n00^2 + n^2)`` (4.6 % below ISO at
+    0.05 cycles/m for n00 = 0.011).  Uses ``road_class``, ``speed``, ``seed``
+    (and requires ``waviness`` = 2) of ``spec``; ``length``/band are unused.
+    """
+    if spec is None:
+        spec = RoadSpec()
+    if not isinstance(spec, RoadSpec):
+        raise ParameterError("spec", spec, "a RoadSpec")
+    if spec.waviness != 2.0:
+        raise ParameterError("waviness", spec.waviness, "2 (filtered white noise has slope -2)")
+    n00 = check_real("n00", n00, minimum=0.0, unit="cycles/m")
+    t = _grid(duration, dt)
+    g0 = ROAD_CLASSES[spec.road_class]
+    a = 2.0 * math.pi * n00 * spec.speed
+    b = 2.0 * math.pi * N0 * math.sqrt(g0 * spec.speed)
+    sigma_s = b / (2.0 * math.sqrt(a))
+    rho = math.exp(-a * dt)
+    xi = np.random.default_rng(spec.seed).standard_normal(t.size)
+    u = xi * (sigma_s * math.sqrt(-math.expm1(-2.0 * a * dt)))
+    h = np.empty(t.size)
+    h[0] = sigma_s * xi[0]
+    # Linear recursion h[k] = rho h[k-1] + u[k], vectorised in blocks: inside a
+    # block, h[s+i] = rho^i (rho h[s-1] + cumsum_j rho^-j u[s+j]).  The block is
+    # short enough that rho^-j <= 2^10, so rounding stays ~1e-12 of sigma_s.
+    block = max(1, min(1 << 16, 1 + int(10.0 * math.log(2.0) / (a * dt))))
+    powers = rho ** np.arange(block)
+    prev = h[0]
+    for s in range(1, t.size, block):
+        m = min(block, t.size - s)
+        p = powers[:m]
+        seg = p * (rho * prev + np.cumsum(u[s:s + m] / p))
+        h[s:s + m] = seg
+        prev = seg[-1]
+    return t, h
+
+
+def welch(x, dt: float, nperseg: int):
+    """Welch PSD (f in Hz, S in units^2/Hz), numpy only, as ``scipy.signal.welch``'s defaults.
+
+    Periodic Hann window of ``nperseg`` samples, ``nperseg // 2`` overlap,
+    per-segment mean removed, one-sided density scaling
+    ``2 |FFT|^2 dt / sum(win^2)`` (DC and Nyquist bins not doubled), mean over
+    segments; a trailing partial segment is dropped.
+    """
+    x = check_vector("x", x)
+    dt = check_real("dt", dt, minimum=0.0, unit="s")
+    nperseg = check_int("nperseg", nperseg, minimum=2, maximum=x.size)
+    step = nperseg - nperseg // 2
+    win = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
+    nseg = 1 + (x.size - nperseg) // step
+    segments = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::step]
+    acc = np.zeros(nperseg // 2 + 1)
+    batch = max(1, _CHUNK_ELEMENTS // nperseg)
+    for i0 in range(0, nseg, batch):
+        seg = segments[i0:i0 + batch]
+        seg = (seg - seg.mean(axis=1, keepdims=True)) * win
+        spec = np.fft.rfft(seg, axis=1)
+        acc += np.sum(spec.real ** 2 + spec.imag ** 2, axis=0)
+    s = acc * (dt / np.sum(win ** 2) / nseg)
+    s[1:] *= 2.0
+    if nperseg % 2 == 0:
+        s[-1] /= 2.0
+    return np.fft.rfftfreq(nperseg, dt), s
+
+
+# Default Welch segment: at least this many periods of the lowest checked
+# spatial frequency (rounded up to a power of two samples); shortest allowed.
+SEGMENT_PERIODS = 32
+MIN_SEGMENT_PERIODS = 8
+_MIN_BINS_PER_BAND = 3
+
+
+def check_profile(h, dt: float, speed: float, road_class: str = "C", band=(0.05, 2.0),
+                  psd_tolerance: float = 0.15, rms_tolerance: float = 0.05,
+                  waviness: float = WAVINESS, nperseg: int | None = None, rms_band=GENERATOR_BAND):
+    """Check a sampled road height h(t) (m, step dt s, speed m/s) against ISO 8608.
+
+    Returns ``(problems, stats)``: ``problems`` is a list of strings, empty
+    when the profile passes.  PSD: a Welch estimate (:func:`welch`) is turned
+    into ``G(n) = V S(f)`` at ``n = f/V`` and averaged over the Welch bins of
+    each of about-1/3-octave bands tiling ``band`` (cycles/m); each band's
+    average must be within ``psd_tolerance`` (relative) of the average of
+    :func:`psd` over the same bins.  RMS: ``sqrt(mean(h^2))`` (no detrending:
+    the profile has no mean) must be within ``rms_tolerance`` of
+    ``sigma_band(rms_band)``; ``rms_band`` should be the band the generator
+    covers (default the ISO band 0.011-2.83 cycles/m).
+
+    ``nperseg`` (samples per Welch segment) defaults to the power of two
+    covering at least SEGMENT_PERIODS = 32 periods of ``band[0]`` (655 m at
+    0.05 cycles/m), but at most the record: the lowest 1/3-octave band then
+    holds ~8 bins and the Hann main-lobe bias on the n^-2 slope is ~0.1 % (it
+    grows like (bin width / n)^2: ~3 % at 4 periods).  A segment shorter than
+    MIN_SEGMENT_PERIODS = 8 periods, or a band with fewer than 3 bins, is
+    reported as a problem.
+
+    Statistical limit: for a random-like record of length D (m) a band of
+    width B (cycles/m) has a relative scatter of about 1/sqrt(B D) whatever
+    ``nperseg`` is: ~20 % in the 0.05-0.063 cycles/m band for D = 2 km, so a
+    15 % tolerance there needs D of tens of km.  A harmonic profile does much
+    better over several whole periods (its amplitudes are not random): about
+    4 % over 6 periods and 0.2 % over 20 periods of a 500 m periodic profile,
+    but ~20 % over one length of a non-periodic one (measured).
+
+    ``stats``: ``rms``, ``rms_target``, ``rms_rel_error``, ``psd_max_rel_error``,
+    per band ``n`` (geometric centre), ``n_lo``, ``n_hi``, ``G_measured``,
+    ``G_target``, ``psd_rel_error``, ``bins``; raw Welch ``n_welch`` and
+    ``G_welch``; ``nperseg`` and ``segment_length`` (m).
+    """
+    h = check_vector("h", h)
+    dt = check_real("dt", dt, minimum=0.0, unit="s")
+    speed = check_real("speed", speed, minimum=0.0, unit="m/s")
+    _class_value(road_class)
+    waviness = check_real("waviness", waviness, minimum=0.0, unit="1")
+    psd_tolerance = check_real("psd_tolerance", psd_tolerance, minimum=0.0, unit="1")
+    rms_tolerance = check_real("rms_tolerance", rms_tolerance, minimum=0.0, unit="1")
+    n_lo, n_hi = _band("band", band)
+    r_lo, r_hi = _band("rms_band", rms_band)
+    nyquist = 0.5 / (dt * speed)
+    if n_hi >= nyquist:
+        raise ParameterError("band", band, f"an upper edge below the spatial Nyquist frequency "
+                             f"1/(2 V dt) = {nyquist:g} cycles/m", "cycles/m")
+    if h.size < 16:
+        raise ParameterError("h", f"array of {h.size} samples", "at least 16 samples")
+    problems = []
+    ds = speed * dt
+    if nperseg is None:
+        want = SEGMENT_PERIODS / (n_lo * ds)
+        nperseg = min(h.size, 1 << max(4, int(math.ceil(math.log2(want)))))
+    nperseg = check_int("nperseg", nperseg, minimum=16, maximum=h.size)
+    seg_len = nperseg * ds
+    if seg_len * n_lo < MIN_SEGMENT_PERIODS:
+        problems.append(f"record too short: a Welch segment of {seg_len:.4g} m holds "
+                        f"{seg_len * n_lo:.3g} periods of {n_lo:g} cycles/m, fewer than "
+                        f"{MIN_SEGMENT_PERIODS}; use a longer record or a higher band[0]")
+    f, s = welch(h, dt, nperseg)
+    n_w = f / speed
+    g_w = speed * s
+    count = max(1, int(math.ceil(3.0 * math.log2(n_hi / n_lo) - 1e-9)))
+    edges = np.geomspace(n_lo, n_hi, count + 1)
+    g_meas = np.full(count, np.nan)
+    g_targ = np.full(count, np.nan)
+    bins = np.zeros(count, dtype=int)
+    for j in range(count):
+        upper = n_w <= edges[j + 1] if j == count - 1 else n_w < edges[j + 1]
+        sel = (n_w >= edges[j]) & upper
+        bins[j] = int(sel.sum())
+        if bins[j] < _MIN_BINS_PER_BAND:
+            problems.append(f"PSD band {edges[j]:.4g}-{edges[j + 1]:.4g} cycles/m holds {bins[j]} "
+                            f"Welch bins (< {_MIN_BINS_PER_BAND}): segment too short")
+            continue
+        g_meas[j] = float(np.mean(g_w[sel]))
+        g_targ[j] = float(np.mean(psd(n_w[sel], road_class, waviness)))
+    rel = g_meas / g_targ - 1.0
+    for j in np.flatnonzero(np.abs(rel) > psd_tolerance):
+        problems.append(f"PSD band {edges[j]:.4g}-{edges[j + 1]:.4g} cycles/m: measured "
+                        f"{g_meas[j]:.4g} m^3, target {g_targ[j]:.4g} m^3 (class {road_class}), "
+                        f"relative error {rel[j]:+.1%} exceeds +-{psd_tolerance:.0%}")
+    rms = float(np.sqrt(np.mean(h ** 2)))
+    rms_target = sigma_band(road_class, r_lo, r_hi, waviness)
+    rms_rel = rms / rms_target - 1.0
+    if abs(rms_rel) > rms_tolerance:
+        problems.append(f"RMS {rms:.4g} m vs target {rms_target:.4g} m (class {road_class}, "
+                        f"{r_lo:g}-{r_hi:g} cycles/m): relative error {rms_rel:+.1%} exceeds "
+                        f"+-{rms_tolerance:.0%}")
+    finite = rel[np.isfinite(rel)]
+    stats = {
+        "rms": rms, "rms_target": rms_target, "rms_rel_error": rms_rel,
+        "psd_max_rel_error": float(np.max(np.abs(finite))) if finite.size else math.nan,
+        "n": np.sqrt(edges[:-1] * edges[1:]), "n_lo": edges[:-1], "n_hi": edges[1:],
+        "G_measured": g_meas, "G_target": g_targ, "psd_rel_error": rel, "bins": bins,
+        "n_welch": n_w, "G_welch": g_w, "nperseg": nperseg, "segment_length": seg_len,
+    }
+    return problems, stats
+
+
+def _band(name, band):
+    try:
+        lo, hi = band
+    except (TypeError, ValueError):
+        raise ParameterError(name, band, "a pair (low, high) of spatial frequencies (in cycles/m)",
+                             "cycles/m") from None
+    lo = check_real(name, lo, minimum=0.0, unit="cycles/m")
+    hi = check_real(name, hi, minimum=lo, unit="cycles/m")
+    return lo, hi

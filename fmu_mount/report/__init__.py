@@ -1,0 +1,1 @@
+"""Reports: figures and tables written from runs (no number is hard-coded)."""

@@ -1,0 +1,77 @@
+"""The fmu-mount command: machine-readable stdout, one-line errors with exit code 2."""
+import csv
+import io
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from fmu_mount.cli import main
+from fmu_mount.physics import HydraulicMount
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_stiffness_csv_matches_physics(capsys):
+    """CSV header as documented, 50 rows 1-50 Hz, values equal the exact K* (10 significant digits printed)."""
+    code, out, err = run(capsys, "stiffness", "--design", "C1", "--f-min", "1", "--f-max", "50", "--points", "50")
+    assert code == 0 and err == ""
+    rows = list(csv.reader(io.StringIO(out)))
+    assert rows[0] == ["frequency_hz", "dynamic_stiffness_n_per_m", "loss_angle_deg"]
+    data = np.array(rows[1:], dtype=float)
+    assert data.shape == (50, 3)
+    m = HydraulicMount.from_design("C1")
+    np.testing.assert_allclose(data[:, 1], np.abs(m.dynamic_stiffness(data[:, 0])), rtol=1e-9)
+    np.testing.assert_allclose(data[:, 2], m.loss_angle_deg(data[:, 0]), rtol=1e-9, atol=1e-9)
+
+
+def test_stiffness_options_change_the_model(capsys):
+    """Law, decoupler and custom channels reach the model: compare with the physics directly."""
+    from fmu_mount.physics import DecouplerParameters
+
+    _, out, _ = run(capsys, "stiffness", "--channel", "3e-5,0.1", "--channel", "1.5e-5,0.1",
+                    "--resistance-law", "paper", "--decoupler", "linear", "--points", "5")
+    data = np.array(list(csv.reader(io.StringIO(out)))[1:], dtype=float)
+    m = HydraulicMount.from_design("C2", law="paper", decoupler=DecouplerParameters(mode="linear"))
+    np.testing.assert_allclose(data[:, 1], np.abs(m.dynamic_stiffness(data[:, 0])), rtol=1e-9)
+
+
+def test_design_json_keys(capsys):
+    """`design C1 --json` has I_eq, R_eq, omega2_rad_s and xi2 with the paper law's values."""
+    code, out, _ = run(capsys, "design", "C1", "--resistance-law", "paper", "--json")
+    info = json.loads(out)
+    assert code == 0
+    assert info["omega2_rad_s"] == pytest.approx(100.0)
+    assert info["xi2"] == pytest.approx(0.1550, abs=5e-5)
+    assert info["xi2_with_lower_chamber"] == pytest.approx(0.154, abs=5e-4)
+    assert {"I_eq", "R_eq", "omega2_rad_s", "xi2", "channels"} <= set(info)
+    assert len(info["channels"]) == 1
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["stiffness", "--channel", "3e-5,0"], "channel.length"),
+    (["stiffness", "--channel", "3e-5"], "--channel"),
+    (["stiffness", "--f-min", "10", "--f-max", "5"], "--f-min"),
+    (["stiffness", "--set", "K_r=-5"], "K_r"),
+    (["stiffness", "--set", "K_q=5"], "K_q"),
+    (["stiffness", "--design", "C1", "--channel", "3e-5,0.1"], "--design"),
+])
+def test_bad_input_is_one_line_on_stderr_with_exit_2(capsys, argv, fragment):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.startswith("fmu-mount: error:") and fragment in err and err.count("\n") == 1
+
+
+def test_console_script_entry_point():
+    """The installed command runs as a subprocess; argparse errors also exit 2."""
+    ok = subprocess.run([sys.executable, "-m", "fmu_mount.cli", "design", "C9", "--json"], capture_output=True,
+                        text=True)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["design"] == "C9"
+    bad = subprocess.run([sys.executable, "-m", "fmu_mount.cli", "design", "C10"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "C10" in bad.stderr
