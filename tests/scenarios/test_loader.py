@@ -1,0 +1,101 @@
+"""Scenario loader: shipped files load; every kind of bad input names the file and the key."""
+from pathlib import Path
+
+import pytest
+
+from fmu_mount.scenarios import ScenarioError, load_scenario, parse_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = sorted(p for p in (ROOT / "scenarios").glob("*.toml") if p.name != "sweep_designs.toml")
+
+MINIMAL = {"kind": "step", "excitation": {"amplitude_m": 1e-3, "duration_s": 0.1}}
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_scenarios_load(path):
+    s = load_scenario(path)
+    assert s.name == path.stem
+    assert s.outputs["metrics"] and s.outputs["variables"]
+
+
+def test_defaults():
+    s = parse_scenario(MINIMAL, "x.toml")
+    assert s.designs == ("C1",) and s.solver["communication_step_s"] == 1e-3
+    assert s.outputs["interval_s"] == 1e-3 and s.solver["master"] == "gauss-seidel"
+
+
+def _with(**changes):
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in MINIMAL.items()}
+    for path, value in changes.items():
+        keys = path.split("__")
+        target = data
+        for k in keys[:-1]:
+            target = target.setdefault(k, {})
+        target[keys[-1]] = value
+    return data
+
+
+@pytest.mark.parametrize("changes,key", [
+    ({"kindd": "step"}, "kindd"),
+    ({"kind": "impulse"}, "kind"),
+    ({"excitation__amplitud_m": 1.0}, "excitation.amplitud_m"),
+    ({"excitation__duration_s": -1.0}, "excitation.duration_s"),
+    ({"excitation__duration_s": "long"}, "excitation.duration_s"),
+    ({"excitation__step_time_s": 1.0}, "excitation.step_time_s"),
+    ({"designs": ["C10"]}, "designs[0]"),
+    ({"designs": []}, "designs"),
+    ({"designs": ["C1", "C1"]}, "designs"),
+    ({"solver__communication_step_s": 0.0}, "solver.communication_step_s"),
+    ({"solver__internal_step_s": 1.0}, "solver.internal_step_s"),
+    ({"solver__master": "newton"}, "solver.master"),
+    ({"outputs__interval_s": 1.5e-3}, "outputs.interval_s"),
+    ({"outputs__metrics": ["T_a"]}, "outputs.metrics[0]"),
+    ({"outputs__variables": [3]}, "outputs.variables[0]"),
+    ({"road__speed": 20.0}, "road"),
+    ({"mount__K_r": [1, 2]}, "mount.K_r"),
+    ({"custom_designs__X__channels": [[3e-5]]}, "custom_designs.X.channels[0]"),
+    ({"custom_designs__X__channels": [[3e-5, -0.1]]}, "custom_designs.X.channels[0]"),
+    ({"custom_designs__C1__channels": [[3e-5, 0.1]]}, "custom_designs.C1"),
+    ({"custom_designs__X__channels": [[3e-5, 0.1]] * 5}, "custom_designs.X.channels"),
+    ({"excitation": {"duration_s": 1.0}}, "excitation.amplitude_m"),
+])
+def test_bad_values_name_file_and_key(changes, key):
+    """Unknown keys, wrong types, unknown designs and impossible values: one message with file and key."""
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(_with(**changes), "bad.toml")
+    assert info.value.key == key
+    assert str(info.value).startswith(f"bad.toml: {key}")
+
+
+def test_sine_dwell_needs_one_frequency_spec():
+    base = {"kind": "sine_dwell", "excitation": {"amplitude_m": 1e-4}}
+    with pytest.raises(ScenarioError, match="excitation"):
+        parse_scenario(base, "s.toml")
+    base["excitation"]["frequencies_hz"] = [5.0, -1.0]
+    with pytest.raises(ScenarioError, match=r"frequencies_hz\[1\]"):
+        parse_scenario(base, "s.toml")
+    base["excitation"]["frequencies_hz"] = [5.0, 10.0]
+    assert parse_scenario(base, "s.toml").frequencies() == [5.0, 10.0]
+
+
+def test_custom_design_usable():
+    data = _with(custom_designs__wide__channels=[[6e-5, 0.1], [3e-5, 0.05]], designs=["C1", "wide"])
+    s = parse_scenario(data, "c.toml")
+    assert s.channels_of("wide") == ((6e-5, 0.1), (3e-5, 0.05)) and s.channels_of("C1") is None
+
+
+def test_file_level_errors(tmp_path):
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_scenario(tmp_path / "missing.toml")
+    bad = tmp_path / "broken.toml"
+    bad.write_text("kind = \n")
+    with pytest.raises(ScenarioError, match="broken.toml: is not valid TOML"):
+        load_scenario(bad)
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe")
+    with pytest.raises(ScenarioError, match="UTF-8"):
+        load_scenario(binary)
+    csvs = tmp_path / "c.toml"
+    csvs.write_text('kind = "csv"\n[excitation]\nfile = "nope.csv"\n')
+    with pytest.raises(ScenarioError, match="excitation.file"):
+        load_scenario(csvs)
