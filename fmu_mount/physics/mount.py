@@ -218,6 +218,19 @@ class HydraulicMount:
         p = self.params
         return p.K_r * x + p.B_r * v + p.A_p * (p.A_p * x - y[0]) / p.C_u
 
+    def force_rate(self, y, x, v) -> float:
+        """dF/dt (N/s) at state ``y`` moving at ``v``, without the rubber-damping term B_r dv/dt.
+
+        dF/dt = K_r v + A_p dp1/dt with C_u dp1/dt = A_p v - (sum q_i + q_d).
+        A vehicle model can use it to hold F over a communication step to
+        first order (F_k + dF_k tau) instead of constant; B_r dv/dt needs the
+        acceleration, which the mount does not know.
+        """
+        p = self.params
+        n = self.n_channels
+        flow = float(np.sum(y[1:n + 1])) + (y[n + 1] if self.has_decoupler else 0.0)
+        return p.K_r * v + p.A_p * (p.A_p * v - flow) / p.C_u
+
     def equilibrium_state(self, x: float = 0.0) -> np.ndarray:
         """Static equilibrium at constant displacement ``x``: no flow, p1 = p2, V_d = 0."""
         p = self.params

@@ -165,9 +165,10 @@ class RoadSpec:
              "fmu-mount", 0.0),
         Spec("seed", 0, "1", "seed of the random phases", "fmu-mount", 0, True, 2 ** 31 - 1,
              kind="int"),
-        Spec("n_min", GENERATOR_BAND[0], "cycles/m", "lowest spatial frequency generated",
+        # unit "1/m" (= cycles/m; the unit name parameters.UNITS knows for the FMUs)
+        Spec("n_min", GENERATOR_BAND[0], "1/m", "lowest spatial frequency generated (cycles/m)",
              _ROAD_SOURCE, 0.0),
-        Spec("n_max", GENERATOR_BAND[1], "cycles/m", "highest spatial frequency generated",
+        Spec("n_max", GENERATOR_BAND[1], "1/m", "highest spatial frequency generated (cycles/m)",
              _ROAD_SOURCE, 0.0),
         Spec("waviness", WAVINESS, "1", "waviness w of the ISO 8608 spectrum", _ROAD_SOURCE, 0.0),
     )}
@@ -177,7 +178,7 @@ class RoadSpec:
             object.__setattr__(self, f.name, self.SPECS[f.name].check(getattr(self, f.name)))
         if not self.n_max > self.n_min:
             raise ParameterError("n_max", self.n_max, f"a number > n_min = {self.n_min:g} "
-                                 "(in cycles/m)", "cycles/m")
+                                 "(in 1/m)", "1/m")
         if (self.n_max - self.n_min) * self.length > MAX_HARMONICS:
             raise ParameterError("length", self.length,
                                  f"at most {MAX_HARMONICS} harmonics, (n_max - n_min) * length "
@@ -352,8 +353,11 @@ def filtered_white_noise(spec: RoadSpec | None = None, duration: float = 100.0, 
     ``rho = exp(-a dt)``, stationary variance ``sigma_s^2 = b^2 / (4 a)``,
     ``h_0 = sigma_s xi_0``, ``xi = default_rng(spec.seed).standard_normal``.
     One-sided spatial PSD: ``G_d(n0) n0^2 / (n00^2 + n^2)`` (4.6 % below ISO at
-    0.05 cycles/m for n00 = 0.011).  Uses ``road_class``, ``speed``, ``seed``
-    (and requires ``waviness`` = 2) of ``spec``; ``length``/band are unused.
+    0.05 cycles/m for n00 = 0.011).  Its RMS ``sigma_s`` is the OU value, about
+    1.255 x ``sigma_band(class, 0.011, 2.83)`` because it keeps power below
+    0.011 cycles/m (variance ``G_d(n0) n0^2 pi / (2 n00)``).  Uses
+    ``road_class``, ``speed``, ``seed`` (and requires ``waviness`` = 2) of
+    ``spec``; ``length`` and the band are unused.
     """
     if spec is None:
         spec = RoadSpec()

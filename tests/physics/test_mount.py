@@ -264,3 +264,24 @@ def test_passivity_and_limits_for_random_parameters(K_r, B_r, A_p, C_u, C_L, are
     assert m.dynamic_stiffness(0.0).real == pytest.approx(p.static_stiffness, rel=1e-12)
     blocked = HydraulicMount(p, tuple(Channel(c.inertance, c.resistance * 1e30) for c in m.channels))
     np.testing.assert_allclose(blocked.dynamic_stiffness(f).real, K_r + A_p ** 2 / C_u, rtol=1e-9)
+
+
+def test_force_rate_is_the_derivative_of_force():
+    """force_rate equals dF/dt along the trajectory at constant v (then B_r dv/dt = 0).
+
+    Richardson-extrapolated forward differences 2 D(h/2) - D(h), h = 1e-6 s, of the RK4 path
+    (local RK4 error negligible at this step): truncation O(h^2 d3F/dt3) ~ 1e-8 relative,
+    hence rel=1e-6.
+    """
+    for mode in ("off", "linear", "limited"):
+        m = HydraulicMount.from_design("C5", decoupler=DecouplerParameters(mode=mode))
+        y = m.equilibrium_state(1e-3)
+        y[1] = 2e-4
+        x, v = 1e-3, 0.02
+
+        def D(h):
+            yh = m.stepper(h).advance(y, x, v, h)
+            return (m.force(yh, x + v * h, v) - m.force(y, x, v)) / h
+
+        h = 1e-6
+        assert 2 * D(h / 2) - D(h) == pytest.approx(m.force_rate(y, x, v), rel=1e-6)

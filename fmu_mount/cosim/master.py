@@ -1,0 +1,294 @@
+"""A fixed-step co-simulation master on fmpy's ``FMU2Slave``.
+
+Algorithms (communication step ``dt``, time ``t_k = t0 + k dt``, never summed):
+
+* ``jacobi``: every FMU steps from ``t_k`` with the inputs it holds; then
+  every connection is transferred at once (all outputs read, then all inputs
+  set), as OSP libcosim does.
+* ``gauss-seidel``: the FMUs step one after another in ``order``; before its
+  step an FMU receives the newest values of its sources (already at
+  ``t_{k+1}`` for FMUs earlier in the order).  A *rate pair* (an input ``x``
+  with its rate input ``v`` on the same FMU, such as the HydraulicMount's
+  first-order hold) is then fed as the linear interpolation between the
+  source's old and new value: ``x = x_k`` and ``v = (x_{k+1} - x_k)/dt`` for
+  the step, and the source's true ``x_{k+1}, v_{k+1}`` after it.  After all
+  steps every connection is transferred again in order, so outputs with
+  direct feedthrough (the mount's force) are read after their inputs are at
+  ``t_{k+1}``: that is the "force fed back" of the vehicle-mount-force order.
+
+Initialisation: parameters are set in initialization mode, then the
+connections are transferred in order, repeated ``init_passes`` times (a
+consistent start: the vehicle's displacement reaches the mount and the
+mount's force reaches the vehicle before the first step).
+
+Every output row carries the time it belongs to: row k holds the values at
+``t_k`` after the exchange at ``t_k``.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Component", "Connection", "CoSimulation", "CosimError", "FmuInstance"]
+
+
+class CosimError(RuntimeError):
+    """A co-simulation could not be set up or an FMU call failed; the message names the FMU."""
+
+
+@dataclass(frozen=True)
+class Component:
+    """An FMU to instantiate: instance ``name``, ``fmu`` path and start ``parameters`` by variable name."""
+
+    name: str
+    fmu: str
+    parameters: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Connection:
+    """``src_component.src_variable -> dst_component.dst_variable``."""
+
+    src: str
+    src_var: str
+    dst: str
+    dst_var: str
+
+
+class FmuInstance:
+    """One FMU2Slave instance with variable lookup by name and typed setters."""
+
+    def __init__(self, name: str, fmu_path, *, logger=None, extract_dir=None):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.name = name
+        self.path = Path(fmu_path)
+        if not self.path.is_file():
+            raise CosimError(f"{name}: FMU {str(self.path)!r} does not exist")
+        self.md = read_model_description(str(self.path))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self._unzip = extract(str(self.path), unzipdir=extract_dir)
+        self._owns_unzip = extract_dir is None
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzip,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self._logger = logger
+        self.fmu.instantiate(loggingOn=False)
+        self._alive = True
+
+    def var(self, name: str):
+        try:
+            return self.vars[name]
+        except KeyError:
+            raise CosimError(f"{self.name}: no variable {name!r} in {self.path.name}; it has "
+                             + ", ".join(sorted(self.vars))) from None
+
+    def vr(self, name: str) -> int:
+        return self.var(name).valueReference
+
+    def set(self, name: str, value) -> None:
+        v = self.var(name)
+        try:
+            if v.type == "Real":
+                self.fmu.setReal([v.valueReference], [float(value)])
+            elif v.type in ("Integer", "Enumeration"):
+                if isinstance(value, bool) or float(value) != int(value):
+                    raise CosimError(f"{self.name}.{name} = {value!r}: an integer is required")
+                self.fmu.setInteger([v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
+            elif v.type == "String":
+                self.fmu.setString([v.valueReference], [str(value)])
+        except CosimError:
+            raise
+        except Exception as exc:  # fmpy raises on a non-OK status
+            raise CosimError(f"{self.name}: setting {name} = {value!r} failed: {exc}") from exc
+
+    def get_reals(self, vrs) -> list:
+        return self.fmu.getReal(vrs)
+
+    def close(self) -> None:
+        if self._alive:
+            self._alive = False
+            try:
+                self.fmu.terminate()
+            except Exception:
+                pass
+            try:
+                self.fmu.freeInstance()
+            except Exception:
+                pass
+        if self._owns_unzip:
+            shutil.rmtree(self._unzip, ignore_errors=True)
+
+
+class CoSimulation:
+    """Fixed-step master over FMU2Slave instances (see module docstring)."""
+
+    def __init__(self, components, connections, step_size: float, *, algorithm: str = "gauss-seidel",
+                 order=None, rate_pairs=None, init_passes: int = 2, start_time: float = 0.0,
+                 external=None):
+        if algorithm not in ("jacobi", "gauss-seidel"):
+            raise CosimError(f"algorithm {algorithm!r}: allowed 'jacobi' or 'gauss-seidel'")
+        if not (step_size > 0 and math.isfinite(step_size)):
+            raise CosimError(f"step_size = {step_size!r}: must be a finite number > 0 (s)")
+        self.components = list(components)
+        names = [c.name for c in self.components]
+        if len(set(names)) != len(names):
+            raise CosimError(f"component names must be unique: {names}")
+        self.connections = list(connections)
+        for c in self.connections:
+            for comp in (c.src, c.dst):
+                if comp not in names:
+                    raise CosimError(f"connection {c}: unknown component {comp!r}; known: {names}")
+        self.order = list(order or names)
+        self.dt = float(step_size)
+        self.algorithm = algorithm
+        self.rate_pairs = dict(rate_pairs or {})  # (dst, x_var) -> v_var
+        self.init_passes = init_passes
+        self.t0 = float(start_time)
+        # external inputs: (component, variable) -> f(t), set at every communication point
+        self.external = dict(external or {})
+        self.instances: dict[str, FmuInstance] = {}
+
+    # ------------------------------------------------------------ lifecycle
+    def __enter__(self):
+        self.setup()
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def setup(self, stop_time: float | None = None) -> None:
+        try:
+            for comp in self.components:
+                self.instances[comp.name] = FmuInstance(comp.name, comp.fmu)
+            for comp in self.components:
+                inst = self.instances[comp.name]
+                inst.fmu.setupExperiment(startTime=self.t0, stopTime=stop_time)
+                inst.fmu.enterInitializationMode()
+                for k, v in comp.parameters.items():
+                    inst.set(k, v)
+            # connection value references, resolved once
+            self._links = [(self.instances[c.src], self.instances[c.src].vr(c.src_var),
+                            self.instances[c.dst], self.instances[c.dst].vr(c.dst_var), c)
+                           for c in self.connections]
+            self._ext = [(self.instances[c], self.instances[c].vr(v), f) for (c, v), f in self.external.items()]
+            self._set_external(self.t0)
+            for _ in range(self.init_passes):
+                self._transfer_in_order()
+            for name in self.order:
+                inst = self.instances[name]
+                try:
+                    inst.fmu.exitInitializationMode()
+                except Exception as exc:
+                    raise CosimError(f"{name}: exitInitializationMode failed: {exc}") from exc
+            for _ in range(self.init_passes):
+                self._transfer_in_order()
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        for inst in self.instances.values():
+            inst.close()
+        self.instances.clear()
+
+    # ------------------------------------------------------------- exchange
+    def _set_external(self, t: float) -> None:
+        for inst, vr, f in self._ext:
+            inst.fmu.setReal([vr], [float(f(t))])
+
+    def _transfer(self, links) -> None:
+        values = [src.fmu.getReal([svr])[0] for src, svr, _, _, _ in links]
+        for (_, _, dst, dvr, _), val in zip(links, values):
+            dst.fmu.setReal([dvr], [val])
+
+    def _transfer_in_order(self) -> None:
+        for name in self.order:
+            for src, svr, dst, dvr, c in self._links:
+                if c.dst == name:
+                    dst.fmu.setReal([dvr], [src.fmu.getReal([svr])[0]])
+
+    def _step(self, name: str, t: float) -> None:
+        inst = self.instances[name]
+        try:
+            inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
+        except Exception as exc:
+            raise CosimError(f"{name}: doStep at t = {t!r} s failed: {exc}") from exc
+
+    def step(self, k: int) -> None:
+        """Advance from t_k to t_{k+1}."""
+        t = self.t0 + k * self.dt
+        t_next = self.t0 + (k + 1) * self.dt
+        if self.algorithm == "jacobi":
+            for name in self.order:
+                self._step(name, t)
+            self._set_external(t_next)
+            self._transfer(self._links)
+            return
+        for name in self.order:
+            incoming = [link for link in self._links if link[4].dst == name]
+            held = {}
+            for src, svr, dst, dvr, c in incoming:
+                new = src.fmu.getReal([svr])[0]
+                rate_var = self.rate_pairs.get((c.dst, c.dst_var))
+                if rate_var is not None:
+                    old = dst.fmu.getReal([dvr])[0]
+                    held[rate_var] = (new - old) / self.dt  # linear interpolation over the step
+                    continue  # keep x_k as the start of the hold
+                dst.fmu.setReal([dvr], [new])
+            if held:
+                inst = self.instances[name]
+                for var, slope in held.items():
+                    # the rate's own connection (if any) must not overwrite the slope for this step
+                    inst.fmu.setReal([inst.vr(var)], [slope])
+            self._step(name, t)
+        self._set_external(t_next)
+        self._transfer_in_order()
+
+    # ------------------------------------------------------------------ run
+    def run(self, stop_time: float, outputs, *, output_every: int = 1, progress=None) -> dict:
+        """Simulate to ``stop_time`` and return {"time": array, "<comp>.<var>": array, ...}.
+
+        ``outputs`` is a list of (component, variable) pairs; rows every
+        ``output_every`` communication steps, starting at t0.
+        """
+        n_steps = int(round((stop_time - self.t0) / self.dt))
+        if n_steps < 1 or abs(self.t0 + n_steps * self.dt - stop_time) > 1e-9 * max(1.0, abs(stop_time)):
+            raise CosimError(f"stop_time = {stop_time!r} s is not a whole number of steps of {self.dt!r} s "
+                             f"after {self.t0!r} s")
+        owns = not self.instances
+        if owns:
+            self.setup(stop_time)
+        try:
+            probes = [(self.instances[c], self.instances[c].vr(v)) for c, v in outputs]
+            rows = n_steps // output_every + 1
+            data = np.empty((rows, len(probes)))
+            times = self.t0 + self.dt * output_every * np.arange(rows)
+            data[0] = [inst.fmu.getReal([vr])[0] for inst, vr in probes]
+            wall0 = time.perf_counter()
+            row = 1
+            for k in range(n_steps):
+                self.step(k)
+                if (k + 1) % output_every == 0:
+                    data[row] = [inst.fmu.getReal([vr])[0] for inst, vr in probes]
+                    row += 1
+                if progress is not None:
+                    progress(k + 1, n_steps)
+            self.wall_time = time.perf_counter() - wall0
+        finally:
+            if owns:
+                self.close()
+        out = {"time": times[:row]}
+        for (c, v), col in zip(outputs, data[:row].T):
+            out[f"{c}.{v}"] = col
+        if not np.all(np.isfinite(data[:row])):
+            bad = [f"{c}.{v}" for (c, v), col in zip(outputs, data[:row].T) if not np.all(np.isfinite(col))]
+            raise CosimError("non-finite values in " + ", ".join(bad))
+        return out
