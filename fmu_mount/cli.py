@@ -16,6 +16,7 @@ import numpy as np
 from .physics import (DESIGNS, Channel, DecouplerParameters, HydraulicMount, MountParameters,
                       ParameterError, channels_from_geometry, design_channels)
 from .physics.equivalent import EquivalentModel
+from .scenarios.loader import ScenarioError
 
 EXIT_USAGE = 2
 
@@ -154,6 +155,36 @@ def _check_output_dir(path) -> None:
         raise CliError(f"output folder {str(p)!r} is not writable")
 
 
+FMU_NAMES = ("HydraulicMount.fmu", "QuarterCar.fmu", "RoadProfile.fmu")
+
+
+def ensure_fmus(fmu_dir) -> "Path":
+    """Build the FMUs into ``fmu_dir`` if any is missing."""
+    from pathlib import Path
+
+    fmu_dir = Path(fmu_dir)
+    if not all((fmu_dir / n).is_file() for n in FMU_NAMES):
+        from .build import build_all
+
+        print(f"fmu-mount: building the FMUs into {fmu_dir}", file=sys.stderr)
+        build_all(fmu_dir)
+    return fmu_dir
+
+
+def cmd_run(args) -> int:
+    from .scenarios import load_scenario
+    from .scenarios.runner import run_scenario
+
+    scenario = load_scenario(args.scenario)
+    _check_output_dir(args.output)
+    fmu_dir = ensure_fmus(args.fmu_dir)
+    summary = run_scenario(scenario, args.output, fmu_dir, show_progress=not args.quiet)
+    json.dump({k: summary[k] for k in ("scenario", "designs", "simulated_time_s", "wall_time_s", "metrics")},
+              sys.stdout, indent=2, allow_nan=True, default=_json_default)
+    sys.stdout.write("\n")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fmu-mount", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -169,6 +200,12 @@ def build_parser() -> argparse.ArgumentParser:
     _add_mount_options(p)
     p.add_argument("--json", action="store_true", help="JSON output")
     p.set_defaults(func=cmd_design)
+    p = sub.add_parser("run", help="run a scenario file with the FMUs (builds them if missing)")
+    p.add_argument("scenario", help="scenario file (TOML), see docs/scenarios.md")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--fmu-dir", default="build/fmus", help="folder of the FMUs (default build/fmus)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
     p = sub.add_parser("report", help="stiffness report of the nine designs (CSV, JSON, PNG, Markdown)")
     p.add_argument("-o", "--output", default="results", help="output folder (default results)")
     p.add_argument("--resistance-law", default="poiseuille", choices=("poiseuille", "paper"))
@@ -181,7 +218,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (CliError, ParameterError) as exc:
+    except (CliError, ParameterError, ScenarioError) as exc:
         print(f"fmu-mount: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
 

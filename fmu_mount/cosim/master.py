@@ -210,9 +210,11 @@ class CoSimulation:
             dst.fmu.setReal([dvr], [val])
 
     def _transfer_in_order(self) -> None:
+        """Transfer connection by connection, sources in ``order``: an output with direct feedthrough
+        (the mount's force) is read only after the connections feeding its FMU were set."""
         for name in self.order:
             for src, svr, dst, dvr, c in self._links:
-                if c.dst == name:
+                if c.src == name:
                     dst.fmu.setReal([dvr], [src.fmu.getReal([svr])[0]])
 
     def _step(self, name: str, t: float) -> None:

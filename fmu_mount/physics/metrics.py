@@ -26,7 +26,7 @@ import numpy as np
 
 from ._checks import ParameterError, check_real, check_vector
 
-__all__ = ["rms", "peak", "overshoot", "undershoot", "settling_time", "T_a", "T_xe_yc"]
+__all__ = ["rms", "peak", "overshoot", "undershoot", "settling_time", "T_a", "T_xe_yc", "fit_harmonic"]
 
 
 def rms(y) -> float:
@@ -78,3 +78,19 @@ def T_xe_yc(x_e, y_c) -> float:
     x_e = check_vector("x_e", x_e)
     y_c = check_vector("y_c", y_c, length=x_e.size)
     return rms(x_e - y_c) / rms(y_c)
+
+
+def fit_harmonic(t, y, frequency_hz: float):
+    """Least-squares fit y ~ a sin(w t) + b cos(w t) + c over the samples given.
+
+    Returns the complex amplitude ``a + j b`` (y's fundamental is
+    ``|a + j b| sin(w t + arg(a + j b))``) and the offset ``c``.
+    For a sine input ``x = X sin(w t)``, the dynamic stiffness is ``(a + j b)/X``.
+    Use whole periods: the fit is then exact for a pure harmonic.
+    """
+    t = check_vector("t", t)
+    y = check_vector("y", y, length=t.size)
+    w = 2 * np.pi * check_real("frequency_hz", frequency_hz, minimum=0.0, unit="Hz")
+    M = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+    coef = np.linalg.lstsq(M, y, rcond=None)[0]
+    return complex(coef[0], coef[1]), float(coef[2])

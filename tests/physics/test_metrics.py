@@ -36,3 +36,15 @@ def test_transmissibilities():
         rms([])
     with pytest.raises(ParameterError, match="final"):
         overshoot([0, 1], 0.0)
+
+
+def test_fit_harmonic_recovers_amplitude_and_phase():
+    """Whole periods of 2.5 sin(w t + 0.7) + 0.3: the least-squares fit is exact (rounding)."""
+    from fmu_mount.physics.metrics import fit_harmonic
+
+    t = np.arange(2000) * 1e-4
+    y = 2.5 * np.sin(2 * np.pi * 15 * t + 0.7) + 0.3
+    amp, offset = fit_harmonic(t, y, 15.0)
+    assert abs(amp) == pytest.approx(2.5, rel=1e-12)
+    assert np.angle(amp) == pytest.approx(0.7, abs=1e-12)
+    assert offset == pytest.approx(0.3, abs=1e-12)

@@ -1,0 +1,346 @@
+"""Run a validated scenario with fmpy and write its results atomically.
+
+Single-FMU kinds (``sine_dwell``, ``step``, ``csv``) drive HydraulicMount.fmu
+through :func:`fmu_mount.cosim.drive.drive_fmu`; ``coupled`` runs road, quarter
+car and mount through the fixed-step master (:mod:`fmu_mount.cosim`).
+
+Results in the output folder (all written to a staging folder first and moved
+into place only when the whole run succeeded):
+
+* ``timeseries_<design>.csv``: "time" first, then the variables, named as in
+  the model descriptions (qualified ``car.a_e`` etc. for coupled runs);
+* ``frequency_response.csv`` (sine dwells): fitted and exact K*, loss angle;
+* ``summary.json``: scenario, designs, ``simulated_time_s``, ``wall_time_s``
+  and the metrics per design;
+* PNG plots: time traces; for sine dwells, |K*| and loss angle against
+  frequency in the style of the paper's figures.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .._progress import Progress
+from ..cosim.coupled import FMU_FILES, coupled_cosimulation
+from ..cosim.drive import drive_fmu
+from ..physics import ParameterError, design_flat_values, geometry_flat_values, mount_from_flat
+from ..physics import metrics as M
+from .loader import Scenario, ScenarioError
+
+__all__ = ["run_scenario", "check_parameters", "mount_parameters"]
+
+
+def _model_variables(fmu_path):
+    from fmpy import read_model_description
+
+    return {v.name: v for v in read_model_description(str(fmu_path)).modelVariables}
+
+
+def check_parameters(scenario: Scenario, fmu_dir) -> None:
+    """Check the [mount], [car] and [road] names and value types against the FMUs' model descriptions."""
+    tables = {"mount": "mount"} if scenario.kind != "coupled" else {"mount": "mount", "car": "car", "road": "road"}
+    for table, comp in tables.items():
+        variables = _model_variables(Path(fmu_dir) / FMU_FILES[comp])
+        params = {n: v for n, v in variables.items() if v.causality == "parameter"}
+        for key, value in getattr(scenario, table).items():
+            path = f"{table}.{key}"
+            if key not in params:
+                raise ScenarioError(scenario.source, path, "is not a parameter of " + FMU_FILES[comp]
+                                    + "; allowed: " + ", ".join(params))
+            var = params[key]
+            ok = {"Real": isinstance(value, (int, float)) and not isinstance(value, bool),
+                  "Integer": isinstance(value, int) and not isinstance(value, bool),
+                  "String": isinstance(value, str), "Boolean": isinstance(value, bool)}.get(var.type, False)
+            if not ok:
+                raise ScenarioError(scenario.source, path, f"= {value!r} must be of FMI type {var.type}")
+            if var.type in ("Real", "Integer"):
+                lo = None if var.min is None else float(var.min)
+                hi = None if var.max is None else float(var.max)
+                if (lo is not None and value < lo) or (hi is not None and value > hi):
+                    raise ScenarioError(scenario.source, path, f"= {value!r} is outside [{lo}, {hi}] "
+                                        f"({var.unit or 'no unit'})")
+    # the physics validates the values too (ranges the FMI min cannot express, e.g. > 0)
+    for design in scenario.designs:
+        try:
+            mount_from_flat({k: v for k, v in mount_parameters(scenario, design).items()})
+        except ParameterError as exc:
+            raise ScenarioError(scenario.source, f"mount.{exc.name}", str(exc)) from None
+
+
+def mount_parameters(scenario: Scenario, design: str) -> dict:
+    """FMU parameters of the mount for one design of the scenario."""
+    chans = scenario.channels_of(design)
+    values = geometry_flat_values(chans) if chans else design_flat_values(design)
+    values.update(scenario.mount)
+    values["internal_step"] = scenario.solver["internal_step_s"]
+    return values
+
+
+# ------------------------------------------------------------------ kinds
+def _run_sine_dwell(s: Scenario, fmu_dir, design, progress):
+    e = s.excitation
+    A = e["amplitude_m"]
+    dt = s.communication_step
+    params = mount_parameters(s, design)
+    mount = mount_from_flat(params)
+    outputs = ["F", "q_d"] + [f"q_channel[{k}]" for k in range(1, mount.n_channels + 1)]
+    rows, traces, simulated = [], [], 0.0
+    freqs = s.frequencies()
+    for i, f in enumerate(freqs):
+        w = 2 * math.pi * f
+        per_period = 1.0 / f / dt
+        n_settle = int(math.ceil(e["settle_cycles"] * per_period))
+        n_meas = int(round(e["measure_cycles"] * per_period))
+        n = n_settle + n_meas
+        t = dt * np.arange(n + 1)
+        r = drive_fmu(fmu_dir / FMU_FILES["mount"], dt, n, parameters=params,
+                      inputs={"x": A * np.sin(w * t), "v": A * w * np.cos(w * t)}, outputs=outputs,
+                      name=f"mount[{design}]",
+                      progress=(lambda k, total, i=i: progress(i * total + k, len(freqs) * total)))
+        simulated += n * dt
+        win = slice(n + 1 - n_meas, n + 1)
+        amp, _ = M.fit_harmonic(r["time"][win], r["F"][win], f)
+        K = amp / A
+        q_ch = sum(np.abs(r[f"q_channel[{k}]"][win]) for k in range(1, mount.n_channels + 1))
+        row = {"design": design, "frequency_hz": f, "amplitude_m": A,
+               "dynamic_stiffness_n_per_m": abs(K), "loss_angle_deg": math.degrees(math.atan2(K.imag, K.real)),
+               "peak_F_n": float(np.max(np.abs(r["F"][win]))), "rms_F_n": M.rms(r["F"][win]),
+               "decoupler_flow_share": float(np.mean(np.abs(r["q_d"][win])) / np.mean(q_ch))}
+        if mount.is_linear:
+            Ke = complex(mount.dynamic_stiffness(f))
+            row["exact_dynamic_stiffness_n_per_m"] = abs(Ke)
+            row["exact_loss_angle_deg"] = math.degrees(math.atan2(Ke.imag, Ke.real))
+        rows.append(row)
+        traces.append({k: v[win] for k, v in r.items()} | {"frequency_hz": np.full(n_meas, f)})
+    series = {k: np.concatenate([tr[k] for tr in traces]) for k in ["time", "frequency_hz", "x", "v"] + outputs}
+    metrics = {}
+    names = {"dynamic_stiffness": "dynamic_stiffness_n_per_m", "loss_angle": "loss_angle_deg",
+             "peak_F": "peak_F_n", "rms_F": "rms_F_n", "decoupler_flow_share": "decoupler_flow_share"}
+    for m in s.outputs["metrics"]:
+        metrics[names[m]] = [row[names[m]] for row in rows]
+    metrics["frequency_hz"] = freqs
+    return series, metrics, rows, simulated
+
+
+def _input_series(s: Scenario, dt: float):
+    e = s.excitation
+    if s.kind == "step":
+        n = int(round(e["duration_s"] / dt))
+        t = dt * np.arange(n + 1)
+        x = np.where(t >= e["step_time_s"] - 1e-12 * dt, e["amplitude_m"], 0.0)
+        return n, {"x": x, "v": np.zeros_like(x)}
+    # csv: columns time, x[, v]; resampled linearly onto the solver grid
+    path = e["file"]
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, None)
+        if not header or header[0] != "time" or "x" not in header:
+            raise ScenarioError(s.source, "excitation.file", f"{path}: needs a header 'time,x[,v]'")
+        try:
+            data = np.array([[float(c) for c in row] for row in reader if row])
+        except ValueError as exc:
+            raise ScenarioError(s.source, "excitation.file", f"{path}: {exc}") from None
+    if data.ndim != 2 or data.shape[0] < 2 or not np.all(np.isfinite(data)):
+        raise ScenarioError(s.source, "excitation.file", f"{path}: needs at least 2 rows of finite numbers")
+    tt = data[:, 0]
+    if np.any(np.diff(tt) <= 0) or tt[0] != 0.0:
+        raise ScenarioError(s.source, "excitation.file", f"{path}: time must start at 0 and increase")
+    n = int(math.floor(tt[-1] / dt + 1e-9))
+    t = dt * np.arange(n + 1)
+    x = np.interp(t, tt, data[:, header.index("x")])
+    if "v" in header:
+        v = np.interp(t, tt, data[:, header.index("v")])
+    else:  # slope of the linear interpolation: the first-order hold then reproduces it exactly
+        v = np.append(np.diff(x) / dt, 0.0)
+    return n, {"x": x, "v": v}
+
+
+def _run_mount_input(s: Scenario, fmu_dir, design, progress):
+    dt = s.communication_step
+    n, inputs = _input_series(s, dt)
+    outputs = [v for v in s.outputs["variables"] if v not in ("x", "v")]
+    r = drive_fmu(fmu_dir / FMU_FILES["mount"], dt, n, parameters=mount_parameters(s, design), inputs=inputs,
+                  outputs=outputs or ["F"], name=f"mount[{design}]", progress=progress)
+    series = {"time": r["time"], **{k: r[k] for k in s.outputs["variables"] if k in r}}
+    if "F" not in series:
+        series["F"] = r["F"]
+    F = r["F"]
+    metrics = {}
+    if s.kind == "step":
+        A = s.excitation["amplitude_m"]
+        after = r["time"] >= s.excitation["step_time_s"] - 1e-12
+        Fa, final = F[after], float(F[-1])
+        initial = float(F[~after][-1]) if np.any(~after) else 0.0
+        for m in s.outputs["metrics"]:
+            metrics[m] = {
+                "rms_F": lambda: M.rms(Fa), "peak_F": lambda: M.peak(Fa), "final_F": lambda: final,
+                "overshoot_F": lambda: M.overshoot(Fa, final, initial),
+                "undershoot_F": lambda: M.undershoot(Fa, final, initial),
+                "settling_time_F": lambda: M.settling_time(r["time"][after], Fa, final, 0.02, initial),
+            }[m]()
+        metrics["amplitude_m"] = A
+    else:
+        for m in s.outputs["metrics"]:
+            metrics[m] = {"rms_F": M.rms, "peak_F": M.peak}[m](F)
+    return series, metrics, None, n * dt
+
+
+def _resolve_coupled_outputs(s: Scenario, fmu_dir):
+    comps = {c: _model_variables(Path(fmu_dir) / f) for c, f in FMU_FILES.items()}
+    resolved = []
+    for k, name in enumerate(s.outputs["variables"]):
+        if "." in name and name.split(".", 1)[0] in comps:
+            comp, var = name.split(".", 1)
+            if var not in comps[comp]:
+                raise ScenarioError(s.source, f"outputs.variables[{k}]", f"= {name!r}: {comp} has no {var!r}")
+        else:
+            owners = [c for c in ("mount", "car", "road") if c in comps and name in comps[c]
+                      and comps[c][name].causality == "output"]
+            if not owners:
+                raise ScenarioError(s.source, f"outputs.variables[{k}]", f"= {name!r} is not an output of "
+                                    "the mount, car or road FMU")
+            comp, var = owners[0], name
+        resolved.append((comp, var))
+    needed = [("mount", "F"), ("car", "a_e"), ("car", "a_c"), ("car", "x_e"), ("car", "y_c"), ("car", "x")]
+    return resolved + [p for p in needed if p not in resolved]
+
+
+def _run_coupled(s: Scenario, fmu_dir, design, progress):
+    e = s.excitation
+    dt = s.communication_step
+    probes = _resolve_coupled_outputs(s, fmu_dir)
+    sim = coupled_cosimulation(fmu_dir, mount=mount_parameters(s, design),
+                               car={**s.car, "internal_step": s.solver["internal_step_s"]}, road=s.road,
+                               step_size=dt, algorithm=s.solver["master"],
+                               engine=(e["engine_force_amplitude_n"], e["engine_force_frequency_hz"]))
+    every = int(round(s.outputs["interval_s"] / dt))
+    r = sim.run(e["duration_s"], probes, output_every=every, progress=progress)
+    win = r["time"] >= e["discard_s"] - 1e-12
+    get = lambda c, v: r[f"{c}.{v}"][win]  # noqa: E731
+    fns = {
+        "rms_F": lambda: M.rms(get("mount", "F")), "peak_F": lambda: M.peak(get("mount", "F")),
+        "T_a": lambda: M.T_a(get("car", "a_e"), get("car", "a_c")),
+        "T_xe_yc": lambda: M.T_xe_yc(get("car", "x_e"), get("car", "y_c")),
+        "rms_a_e": lambda: M.rms(get("car", "a_e")), "rms_a_c": lambda: M.rms(get("car", "a_c")),
+        "rms_x": lambda: M.rms(get("car", "x")), "peak_x": lambda: M.peak(get("car", "x")),
+    }
+    metrics = {m: fns[m]() for m in s.outputs["metrics"]}
+    names = ["time"] + [f"{c}.{v}" for c, v in probes[:len(s.outputs["variables"])]]
+    return {k: r[k] for k in names}, metrics, None, e["duration_s"]
+
+
+RUNNERS = {"sine_dwell": _run_sine_dwell, "step": _run_mount_input, "csv": _run_mount_input,
+           "coupled": _run_coupled}
+
+
+# ------------------------------------------------------------------ output
+def _write_csv(path: Path, series: dict) -> None:
+    names = list(series)
+    data = np.column_stack([np.asarray(series[k], dtype=float) for k in names])
+    with open(path, "w", newline="") as fh:
+        fh.write(",".join(f'"{n}"' if "," in n else n for n in names) + "\n")
+        np.savetxt(fh, data, delimiter=",", fmt="%.12g")
+
+
+def _plots(stage: Path, s: Scenario, results: dict, rows) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    if s.kind == "sine_dwell":
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+        for design in s.designs:
+            rs = [r for r in rows if r["design"] == design]
+            f = [r["frequency_hz"] for r in rs]
+            (line,) = a1.plot(f, [r["dynamic_stiffness_n_per_m"] / 1e3 for r in rs], "o", label=f"{design} FMU")
+            a2.plot(f, [r["loss_angle_deg"] for r in rs], "o", color=line.get_color(), label=f"{design} FMU")
+            if "exact_dynamic_stiffness_n_per_m" in rs[0]:
+                from ..physics import mount_from_flat as mff
+
+                ff = np.geomspace(min(f), max(f), 300)
+                K = mff(mount_parameters(s, design)).dynamic_stiffness(ff)
+                a1.plot(ff, np.abs(K) / 1e3, "-", color=line.get_color(), label=f"{design} exact")
+                a2.plot(ff, np.degrees(np.arctan2(K.imag, K.real)), "-", color=line.get_color())
+        a1.set(xlabel="frequency (Hz)", ylabel="dynamic stiffness |K*| (kN/m)")
+        a2.set(xlabel="frequency (Hz)", ylabel="loss angle (deg)")
+        for a in (a1, a2):
+            a.grid(True, alpha=0.3)
+            a.legend(fontsize=8)
+        fig.suptitle(f"{s.name}: sine dwells, amplitude {s.excitation['amplitude_m'] * 1e3:g} mm")
+        fig.tight_layout()
+        fig.savefig(stage / "frequency_response.png", dpi=110)
+        plt.close(fig)
+        files.append("frequency_response.png")
+    traces = {"coupled": [("mount.F", "F (N)"), ("car.a_e", "engine acceleration (m/s^2)"),
+                          ("car.x", "mount deflection x (m)")]}.get(s.kind, [("F", "F (N)"), ("x", "x (m)")])
+    fig, axes = plt.subplots(len(traces), 1, figsize=(10, 2.6 * len(traces)), sharex=True)
+    for design, (series, _) in results.items():
+        for ax, (key, label) in zip(axes, traces):
+            if key in series:
+                ax.plot(series["time"], series[key], lw=0.8, label=design)
+                ax.set_ylabel(label)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(s.name)
+    fig.tight_layout()
+    fig.savefig(stage / "time_traces.png", dpi=110)
+    plt.close(fig)
+    files.append("time_traces.png")
+    return files
+
+
+def run_scenario(s: Scenario, out_dir, fmu_dir, *, show_progress: bool = True) -> dict:
+    """Run scenario ``s`` with the FMUs in ``fmu_dir`` and write the results into ``out_dir``."""
+    fmu_dir = Path(fmu_dir)
+    out_dir = Path(out_dir)
+    check_parameters(s, fmu_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".staging-", dir=out_dir))
+    try:
+        results, all_rows, metrics = {}, [], {}
+        simulated = 0.0
+        wall0 = time.perf_counter()
+        for design in s.designs:
+            bar = Progress(f"{s.name} [{design}]") if show_progress else (lambda done, total: None)
+            series, met, rows, sim_t = RUNNERS[s.kind](s, fmu_dir, design, bar)
+            results[design] = (series, met)
+            metrics[design] = met
+            simulated += sim_t
+            if rows:
+                all_rows.extend(rows)
+            _write_csv(stage / f"timeseries_{design}.csv", series)
+        wall = time.perf_counter() - wall0
+        files = [f"timeseries_{d}.csv" for d in s.designs]
+        if all_rows:
+            keys = list(all_rows[0])
+            with open(stage / "frequency_response.csv", "w", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=keys)
+                w.writeheader()
+                w.writerows(all_rows)
+            files.append("frequency_response.csv")
+        if s.outputs["plots"]:
+            files += _plots(stage, s, results, all_rows)
+        summary = {"scenario": s.name, "source": s.source, "kind": s.kind, "description": s.description,
+                   "designs": list(s.designs), "simulated_time_s": simulated, "wall_time_s": wall,
+                   "communication_step_s": s.communication_step,
+                   "internal_step_s": s.solver["internal_step_s"], "master": s.solver["master"],
+                   "metrics": metrics, "files": files + ["summary.json"]}
+        with open(stage / "summary.json", "w") as fh:
+            json.dump(summary, fh, indent=2, allow_nan=True)
+        for name in summary["files"]:
+            os.replace(stage / name, out_dir / name)
+        return summary
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
