@@ -86,46 +86,34 @@ def mount_parameters(scenario: Scenario, design: str) -> dict:
 
 # ------------------------------------------------------------------ kinds
 def _run_sine_dwell(s: Scenario, fmu_dir, design, progress):
+    from ..rig import dwell
+
     e = s.excitation
     A = e["amplitude_m"]
-    dt = s.communication_step
     params = mount_parameters(s, design)
     mount = mount_from_flat(params)
-    outputs = ["F", "q_d"] + [f"q_channel[{k}]" for k in range(1, mount.n_channels + 1)]
     rows, traces, simulated = [], [], 0.0
     freqs = s.frequencies()
     for i, f in enumerate(freqs):
-        w = 2 * math.pi * f
-        per_period = 1.0 / f / dt
-        n_settle = int(math.ceil(e["settle_cycles"] * per_period))
-        n_meas = int(round(e["measure_cycles"] * per_period))
-        n = n_settle + n_meas
-        t = dt * np.arange(n + 1)
-        r = drive_fmu(fmu_dir / FMU_FILES["mount"], dt, n, parameters=params,
-                      inputs={"x": A * np.sin(w * t), "v": A * w * np.cos(w * t)}, outputs=outputs,
-                      name=f"mount[{design}]",
-                      progress=(lambda k, total, i=i: progress(i * total + k, len(freqs) * total)))
-        simulated += n * dt
-        win = slice(n + 1 - n_meas, n + 1)
-        amp, _ = M.fit_harmonic(r["time"][win], r["F"][win], f)
-        K = amp / A
-        q_ch = sum(np.abs(r[f"q_channel[{k}]"][win]) for k in range(1, mount.n_channels + 1))
+        d = dwell(fmu_dir / FMU_FILES["mount"], f, A, parameters=params, dt=s.communication_step,
+                  settle_cycles=e["settle_cycles"], measure_cycles=e["measure_cycles"],
+                  n_channels=mount.n_channels,
+                  progress=lambda k, total, i=i: progress(i * total + k, len(freqs) * total))
+        simulated += d.simulated_s
         row = {"design": design, "frequency_hz": f, "amplitude_m": A,
-               "dynamic_stiffness_n_per_m": abs(K), "loss_angle_deg": math.degrees(math.atan2(K.imag, K.real)),
-               "peak_F_n": float(np.max(np.abs(r["F"][win]))), "rms_F_n": M.rms(r["F"][win]),
-               "decoupler_flow_share": float(np.mean(np.abs(r["q_d"][win])) / np.mean(q_ch))}
+               "dynamic_stiffness_n_per_m": d.dynamic_stiffness_n_per_m, "loss_angle_deg": d.loss_angle_deg,
+               "peak_F_n": d.peak_F_n, "rms_F_n": d.rms_F_n, "decoupler_flow_share": d.decoupler_flow_share}
         if mount.is_linear:
             Ke = complex(mount.dynamic_stiffness(f))
             row["exact_dynamic_stiffness_n_per_m"] = abs(Ke)
             row["exact_loss_angle_deg"] = math.degrees(math.atan2(Ke.imag, Ke.real))
         rows.append(row)
-        traces.append({k: v[win] for k, v in r.items()} | {"frequency_hz": np.full(n_meas, f)})
-    series = {k: np.concatenate([tr[k] for tr in traces]) for k in ["time", "frequency_hz", "x", "v"] + outputs}
-    metrics = {}
+        traces.append(d.trace | {"frequency_hz": np.full(len(d.trace["time"]), f)})
+    keys = ["time", "frequency_hz", "x", "v", "F", "q_d"] + [f"q_channel[{k}]" for k in range(1, mount.n_channels + 1)]
+    series = {k: np.concatenate([tr[k] for tr in traces]) for k in keys}
     names = {"dynamic_stiffness": "dynamic_stiffness_n_per_m", "loss_angle": "loss_angle_deg",
              "peak_F": "peak_F_n", "rms_F": "rms_F_n", "decoupler_flow_share": "decoupler_flow_share"}
-    for m in s.outputs["metrics"]:
-        metrics[names[m]] = [row[names[m]] for row in rows]
+    metrics = {names[m]: [row[names[m]] for row in rows] for m in s.outputs["metrics"]}
     metrics["frequency_hz"] = freqs
     return series, metrics, rows, simulated
 
