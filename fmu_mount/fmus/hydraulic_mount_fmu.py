@@ -30,7 +30,6 @@ import hashlib
 import importlib
 import importlib.util
 import json
-import math
 import os
 import sys
 
@@ -41,6 +40,11 @@ from pythonfmu.enums import Fmi2Status
 MODEL_NAME = "HydraulicMount"
 PHYSICS_PACKAGE = "fmu_mount_physics"
 START_VALUES_FILE = "start_values.json"
+# A step within this relative distance of the previous one is the same step: a
+# master's k*dt grid gives steps that differ in the last bits ((k+1)*dt - k*dt
+# takes ~10 values over 1000 steps in fmpy), and reusing the previous value keeps
+# one cached step map for a constant-step run.
+SAME_STEP = 1e-9
 N_MAX = 4
 INPUTS = ("x", "v")
 # Direct dependencies of each output on the inputs at communication points,
@@ -117,9 +121,9 @@ def _range_text(spec):
     """The allowed range of a physics Spec, as words for a description."""
     parts = []
     if spec.minimum is not None:
-        parts.append(f"{'>=' if spec.min_inclusive else '>'} {spec.minimum:g}")
+        parts.append(f"{'>=' if spec.min_inclusive else '>'} {spec.minimum:.10g}")
     if spec.maximum is not None:
-        parts.append(f"<= {spec.maximum:g}")
+        parts.append(f"<= {spec.maximum:.10g}")
     text = "must be " + " and ".join(parts) if parts else ""
     if spec.allow_inf:
         text += " (inf allowed)"
@@ -144,27 +148,26 @@ class HydraulicMount(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         phys = self._phys = _load_physics(self.resources)
-        self._ParameterError = phys.ParameterError
+        flat = importlib.import_module(phys.__name__ + ".flat")  # the flat parameter names
+        if flat.N_MAX != N_MAX:
+            raise RuntimeError(f"{MODEL_NAME}: the physics allows {flat.N_MAX} channels, this slave {N_MAX}")
         MP, DP = phys.MountParameters, phys.DecouplerParameters
         geo = phys.CHANNEL_DEFAULTS
 
         # ---- parameters: (kind, FMI name, default, description, unit, min, max); values in _par
         self._par = {}
-        decoupler_names = {"mode": "decoupler_mode", "free_volume": "decoupler_free_volume",
-                           "stop_stiffness": "decoupler_stop_stiffness",
-                           "closure_width": "decoupler_closure_width"}
-        self._mount_fields = {name: name for name in MP.SPECS}
-        self._decoupler_fields = {f: decoupler_names.get(f, f) for f in DP.SPECS}
+        # physics.flat's names: MountParameters fields as they are, decoupler fields as
+        # decoupler_<field> except the physics names I_d, R_d
         param_vars = []
         for field, spec in list(MP.SPECS.items()) + list(DP.SPECS.items()):
-            fmi_name = self._mount_fields.get(field) if field in MP.SPECS else self._decoupler_fields[field]
+            fmi_name = field if field in MP.SPECS else flat.DECOUPLER_NAMES[field]
             if spec.kind == "choice":
                 desc = f"{spec.description}; one of: " + ", ".join(spec.choices)
                 param_vars.append(("string", fmi_name, spec.default, desc, None, None, None))
             else:
-                param_vars.append(("real", fmi_name, spec.default, _describe(
-                    spec.description + (" (decoupler)" if field in DP.SPECS else ""), spec.unit, spec),
-                    spec.unit, spec.minimum, spec.maximum))
+                param_vars.append(("real", fmi_name, spec.default,
+                                   _describe(spec.description, spec.unit, spec), spec.unit, spec.minimum,
+                                   spec.maximum))
         param_vars.append(("integer", "n_channels", 1,
                            f"number of parallel inertia channels used (1..{N_MAX}); channel[k] for "
                            f"k > n_channels is ignored", None, 1, N_MAX))
@@ -176,8 +179,9 @@ class HydraulicMount(Fmi2Slave):
                     f"(used when n_channels >= {k})", spec.unit, spec), spec.unit, spec.minimum,
                     spec.maximum))
         param_vars.append(("string", "resistance_law", "poiseuille",
-                           "channel resistance law: poiseuille (laminar Hagen-Poiseuille, R = 8 pi eta L/A^2) "
-                           "or paper (R = pi^3 eta L/(2 A^2), reproduces Lin 2023's damping ratios)",
+                           "channel resistance law: poiseuille (laminar Hagen-Poiseuille, "
+                           "R = 8 pi eta L/A^2) or paper (R = pi^3 eta L/(2 A^2), reproduces Lin 2023's "
+                           "damping ratios)",
                            None, None, None))
         param_vars.append(("string", "initial_state", "zero",
                            "initial state: zero (states zero, chambers unloaded: the static equilibrium at "
@@ -197,6 +201,7 @@ class HydraulicMount(Fmi2Slave):
         self._x_now = 0.0  # displacement used by the outputs: x, or the held x + v dt after a step
         self._t = 0.0
         self._initialized = False
+        self._dt = None  # the step size last used
         self._model = None  # (mount, stepper) for the current parameters; None when they changed
         self._y = None
         self._cache = None
@@ -246,30 +251,45 @@ class HydraulicMount(Fmi2Slave):
             self.register_variable(var, nested=False)
 
     # ------------------------------------------------------------ set-up
+    def _fatal(self, message):
+        """Report an error before raising (pythonfmu turns the exception into fmi2Fatal).
+
+        pythonfmu 0.7.0 forwards log messages only when the host enabled logging
+        (fmpy's simulate_fmu does not by default) and reports the exception itself
+        as "unknown error", so the message also goes to stderr.
+        """
+        self.log(message, Fmi2Status.error)
+        print(message, file=sys.stderr, flush=True)
+
     def _set_parameter(self, name, value):
         if self._initialized:
-            raise RuntimeError(f"{MODEL_NAME}: parameter '{name}' is fixed: it cannot be changed after "
-                               "initialisation")
+            message = (f"{MODEL_NAME} ({self.instance_name}): parameter '{name}' is fixed: it cannot be "
+                       "changed after initialisation")
+            self._fatal(message)
+            raise RuntimeError(message)
         self._par[name] = value
         self._model = None
         self._cache = None
 
     def _build(self):
-        """(mount, stepper) for the current parameters, validated by the physics."""
-        if self._model is not None:
-            return self._model
-        phys = self._phys
-        p = self._par
-        n = phys.check_int("n_channels", p["n_channels"], minimum=1, maximum=N_MAX)
-        law = phys.check_choice("resistance_law", p["resistance_law"], phys.RESISTANCE_LAWS)
-        phys.check_choice("initial_state", p["initial_state"], ("zero", "equilibrium"))
-        params = phys.MountParameters(**{f: p[n_] for f, n_ in self._mount_fields.items()})
-        decoupler = phys.DecouplerParameters(**{f: p[n_] for f, n_ in self._decoupler_fields.items()})
-        geometry = [(p[f"channel[{k}].area"], p[f"channel[{k}].length"]) for k in range(1, n + 1)]
-        mount = phys.HydraulicMount.from_geometry(geometry, law=law, params=params, decoupler=decoupler)
-        stepper = mount.stepper(p["internal_step"])
-        self._model = (mount, stepper)
+        """(mount, stepper) for the current parameters, validated by the physics.
+
+        An invalid value raises the physics' ParameterError (naming the parameter,
+        value, unit and allowed range), reported first by :meth:`_fatal`.
+        """
+        if self._model is None:
+            try:
+                self._model = self._construct()
+            except Exception as e:
+                self._fatal(f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {e}")
+                raise
         return self._model
+
+    def _construct(self):
+        phys = self._phys
+        phys.check_choice("initial_state", self._par["initial_state"], ("zero", "equilibrium"))
+        mount = phys.mount_from_flat(self._par, n_max=N_MAX)  # validates every value
+        return mount, mount.stepper(self._par["internal_step"])
 
     def _initial_state(self, mount):
         if self._par["initial_state"] == "equilibrium":
@@ -287,11 +307,7 @@ class HydraulicMount(Fmi2Slave):
         self._t = float(start_time)
 
     def exit_initialization_mode(self):
-        try:
-            mount, _ = self._build()
-        except Exception as e:  # ParameterError names the parameter, value, unit and range
-            self.log(f"{MODEL_NAME}: invalid parameters: {e}", Fmi2Status.error)
-            raise
+        mount, _ = self._build()  # validates; reports and raises if invalid
         self._y = self._initial_state(mount)
         self._initialized = True
         self._cache = None
@@ -331,22 +347,31 @@ class HydraulicMount(Fmi2Slave):
             self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
             return False
         _, stepper = self._build()
-        y = stepper.advance(self._y, self._x_now, self.v, step_size)
-        if not all(math.isfinite(a) for a in y):
+        dt = self._same_step(step_size)
+        y = stepper.advance(self._y, self._x_now, self.v, dt)
+        if not np.isfinite(y).all():
             self.log(f"{MODEL_NAME}: the state is not finite after the step from t = {current_time!r} s "
                      f"(inputs x = {self._x_now!r} m, v = {self.v!r} m/s): check the inputs and "
                      f"internal_step = {self._par['internal_step']!r} s", Fmi2Status.error)
             return False
         self._y = y
         # first-order hold: the displacement at the new communication point
-        self._x_now = self._x_now + self.v * step_size
+        self._x_now = self._x_now + self.v * dt
         self._t = current_time + step_size
         self._cache = None
         return True
 
+    def _same_step(self, step_size):
+        """``step_size``, or the previous step if within SAME_STEP of it (see SAME_STEP)."""
+        if self._dt is not None and abs(step_size - self._dt) <= SAME_STEP * self._dt:
+            return self._dt
+        self._dt = float(step_size)
+        return self._dt
+
     # ------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
         return {"par": dict(self._par), "x": self.x, "v": self.v, "x_now": self._x_now, "t": self._t,
+                "dt": self._dt,
                 "initialized": self._initialized,
                 "y": None if self._y is None else [float(a) for a in self._y]}
 
@@ -356,6 +381,7 @@ class HydraulicMount(Fmi2Slave):
             self._par = dict(state["par"])
             self._model = None
         self.x, self.v, self._x_now, self._t = state["x"], state["v"], state["x_now"], state["t"]
+        self._dt = state["dt"]
         self._y = None if state["y"] is None else np.array(state["y"], dtype=float)
         self._initialized = state["initialized"]
         if self._initialized:

@@ -1,0 +1,347 @@
+"""QuarterCar: engine, body and wheel (Lin 2023 eq. 23) as an FMI 2.0 co-simulation slave.
+
+Thin slave: variables and stepping only; the equations are
+``fmu_mount_physics.quarter_car.QuarterCar`` from the copy of
+``fmu_mount.physics`` shipped in ``resources/`` (see hydraulic_mount_fmu.py
+for how it is loaded).
+
+* Inputs ``F`` (mount force, N, tension positive), ``h`` (road height, m),
+  ``hdot`` (its rate, m/s) and ``F_exc`` (engine force, N) are held
+  constant over a communication step (zero-order hold).
+* ``x``, ``v`` (the mount's inputs, x_e - y_c and v_e - v_c) and the
+  positions and velocities depend on the state only: no direct feedthrough,
+  so the loop with the mount has no algebraic loop.  The accelerations have
+  direct feedthrough from the force and road inputs.
+* Stepping: RK4 substeps of at most ``internal_step``.  With ``start =
+  equilibrium`` the model is linear and a communication step is one
+  matrix-vector product with the RK4 substep map composed over the substeps
+  (``integrators.linear_step_matrices``: equal to stepping, to rounding);
+  with ``start = rest`` (gravity acts) RK4 is stepped on ``QuarterCar.rhs``.
+* FMU state covers parameters, inputs, time and the ODE state.
+
+Keep the class declaration on one line deriving directly from Fmi2Slave
+(pythonfmu finds it with a regex) and no ``from __future__`` import.
+"""
+import hashlib
+import importlib
+import importlib.util
+import json
+import os
+import sys
+
+import numpy as np
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, String
+from pythonfmu.enums import Fmi2Status
+
+MODEL_NAME = "QuarterCar"
+PHYSICS_PACKAGE = "fmu_mount_physics"
+START_VALUES_FILE = "start_values.json"
+# A step within this relative distance of the previous one is the same step: a
+# master's k*dt grid gives steps that differ in the last bits ((k+1)*dt - k*dt
+# takes ~10 values over 1000 steps in fmpy), and reusing the previous value keeps
+# one cached step map for a constant-step run.
+SAME_STEP = 1e-9
+INPUTS = ("F", "h", "hdot", "F_exc")
+STATE_OUTPUTS = ("x_e", "y_c", "z_w", "v_e", "v_c", "v_w")
+# M_e a_e = F_exc - F;  M_b a_c = F - susp;  M_w a_w = susp - K_t (z_w - h) - B_t (v_w - hdot)
+# (each linear in its inputs with fixed-parameter factors; the gravity term is a constant).
+OUTPUT_DEPENDENCIES = {
+    **{name: {} for name in STATE_OUTPUTS},
+    "a_e": {"F": "fixed", "F_exc": "fixed"},
+    "a_c": {"F": "fixed"},
+    "a_w": {"h": "fixed", "hdot": "fixed"},
+    "x": {},
+    "v": {},
+}
+INITIAL_DEPENDENCIES = {"a_e": ("F", "F_exc"), "a_c": ("F",), "a_w": ("h", "hdot")}
+
+
+def _load_physics(resources):
+    """Import the physics package shipped in ``resources`` under a name unique to that folder.
+
+    A plain ``import fmu_mount_physics`` would be cached process-wide and a
+    second FMU would run the first one's copy (whose folder may be gone).
+    """
+    if not resources:
+        raise RuntimeError(f"{MODEL_NAME}: no resources folder given; the physics ships in resources/")
+    pkg_dir = os.path.realpath(os.path.join(resources, PHYSICS_PACKAGE))
+    init = os.path.join(pkg_dir, "__init__.py")
+    if not os.path.isfile(init):
+        raise RuntimeError(f"{MODEL_NAME}: {init} is missing; the FMU was built without its physics")
+    key = PHYSICS_PACKAGE + "_" + hashlib.sha1(
+        f"{pkg_dir}:{os.stat(init).st_mtime_ns}".encode()).hexdigest()[:16]
+    mod = sys.modules.get(key)
+    if mod is None:
+        spec = importlib.util.spec_from_file_location(key, init, submodule_search_locations=[pkg_dir])
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[key] = mod
+        try:
+            spec.loader.exec_module(mod)
+        except BaseException:
+            del sys.modules[key]
+            raise
+    return mod
+
+
+def _start_overrides(resources):
+    path = os.path.join(resources, START_VALUES_FILE) if resources else ""
+    if path and os.path.isfile(path):
+        with open(path) as f:
+            return json.load(f)
+    return {}
+
+
+def _with_attributes(var, **attrs):
+    """Add FMI attributes pythonfmu does not write (unit, min, max) to ``var``'s type element."""
+    attrs = {k: v for k, v in attrs.items() if v is not None}
+    to_xml = var.to_xml
+
+    def to_xml_with_attributes():
+        el = to_xml()
+        for k, v in attrs.items():
+            el[0].set(k, v if isinstance(v, str) else (str(v) if isinstance(v, int) else f"{v:.16g}"))
+        return el
+
+    var.to_xml = to_xml_with_attributes
+    return var
+
+
+def _describe(text, unit, spec=None):
+    unit_text = "dimensionless" if unit == "1" else unit
+    parts = []
+    if spec is not None and spec.minimum is not None:
+        parts.append(f"{'>=' if spec.min_inclusive else '>'} {spec.minimum:.10g}")
+    if spec is not None and spec.maximum is not None:
+        parts.append(f"<= {spec.maximum:.10g}")
+    return f"{text} [{unit_text}]" + ("; must be " + " and ".join(parts) if parts else "")
+
+
+class QuarterCar(Fmi2Slave):
+    author = "fmu-mount"
+    description = ("Quarter car carrying the engine on one mount (Lin 2023 eq. 23): engine x_e, body y_c, "
+                   "wheel z_w, upward positive. Inputs F (mount force, tension positive), road h, hdot "
+                   "and engine force F_exc are held over a step (zero-order hold). Outputs x = x_e - y_c "
+                   "and v = v_e - v_c feed the mount and depend on the state only; accelerations have "
+                   "direct feedthrough.")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=0.001)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        phys = self._phys = _load_physics(self.resources)
+        self._qc = importlib.import_module(phys.__name__ + ".quarter_car")
+        QP = phys.QuarterCarParameters
+        overrides = _start_overrides(self.resources)
+        names = set(QP.SPECS) | {"internal_step"}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise RuntimeError(f"{MODEL_NAME}: {START_VALUES_FILE} names unknown parameters {unknown}")
+
+        self._u = dict.fromkeys(INPUTS, 0.0)
+        self._t = 0.0
+        self._initialized = False
+        self._dt = None  # the step size last used
+        self._model = None  # (car, stepping function) for the current parameters
+        self._y = None
+        self._cache = None
+
+        input_desc = {
+            "F": ("N", "mount force, tension positive (F > 0 pulls the engine down and the body up) [N]"),
+            "h": ("m", "road height under the tyre [m]"),
+            "hdot": ("m/s", "rate of the road height [m/s]; enters the tyre damping B_t"),
+            "F_exc": ("N", "excitation force on the engine, upward positive [N]"),
+        }
+        for name in INPUTS:
+            unit, desc = input_desc[name]
+            self.register_variable(_with_attributes(Real(
+                name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, start=0.0,
+                description=desc + "; held constant over a communication step",
+                getter=lambda n=name: self._u[n], setter=lambda val, n=name: self._set_input(n, val)),
+                unit=unit), nested=False)
+
+        frame = ("deviation from the static equilibrium (start = equilibrium) or absolute from the "
+                 "unloaded springs (start = rest)")
+        out_desc = {
+            "x_e": ("m", f"engine displacement, upward positive, {frame} [m]"),
+            "y_c": ("m", f"body displacement, upward positive, {frame} [m]"),
+            "z_w": ("m", f"wheel displacement, upward positive, {frame} [m]"),
+            "v_e": ("m/s", "engine velocity, upward positive [m/s]"),
+            "v_c": ("m/s", "body velocity, upward positive [m/s]"),
+            "v_w": ("m/s", "wheel velocity, upward positive [m/s]"),
+            "a_e": ("m/s2", "engine acceleration [m/s2]; direct feedthrough from F and F_exc"),
+            "a_c": ("m/s2", "body acceleration [m/s2]; direct feedthrough from F"),
+            "a_w": ("m/s2", "wheel acceleration [m/s2]; direct feedthrough from h and hdot"),
+            "x": ("m", "mount displacement x = x_e - y_c (top minus base), the mount's input [m]; state "
+                       "only, no direct feedthrough"),
+            "v": ("m/s", "mount rate v = v_e - v_c, the mount's input [m/s]; state only, no direct "
+                         "feedthrough"),
+        }
+        getters = {name: (lambda i=i: float(self._state()[1][i])) for i, name in enumerate(STATE_OUTPUTS)}
+        getters.update({name: (lambda i=i: float(self._accelerations()[i]))
+                        for i, name in enumerate(("a_e", "a_c", "a_w"))})
+        getters["x"] = lambda: float(self._mount_input()[0])
+        getters["v"] = lambda: float(self._mount_input()[1])
+        for name in OUTPUT_DEPENDENCIES:
+            unit, desc = out_desc[name]
+            self.register_variable(_with_attributes(Real(
+                name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                description=desc, getter=getters[name]), unit=unit), nested=False)
+
+        self._par = {}
+        for name, spec in QP.SPECS.items():
+            value = overrides.get(name, spec.default)
+            self._par[name] = value
+            common = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                          getter=lambda n=name: self._par[n],
+                          setter=lambda val, n=name: self._set_parameter(n, val))
+            if spec.kind == "choice":
+                var = String(name, start=value, description=f"{spec.description}; one of: "
+                             + ", ".join(spec.choices), **common)
+            else:
+                var = _with_attributes(Real(name, start=value, description=_describe(
+                    spec.description, spec.unit, spec), **common), unit=spec.unit, min=spec.minimum,
+                    max=spec.maximum)
+            self.register_variable(var, nested=False)
+        self._par["internal_step"] = overrides.get("internal_step", 1e-4)
+        self.register_variable(_with_attributes(Real(
+            "internal_step", start=self._par["internal_step"], causality=Fmi2Causality.parameter,
+            variability=Fmi2Variability.fixed,
+            description="maximum internal RK4 substep; a communication step is split into equal "
+                        "substeps no longer than this [s]; must be > 0",
+            getter=lambda: self._par["internal_step"],
+            setter=lambda val: self._set_parameter("internal_step", val)), unit="s", min=0.0),
+            nested=False)
+
+    # ------------------------------------------------------------ set-up
+    def _fatal(self, message):
+        """Report an error before raising (pythonfmu turns the exception into fmi2Fatal).
+
+        pythonfmu 0.7.0 forwards log messages only when the host enabled logging
+        (fmpy's simulate_fmu does not by default) and reports the exception itself
+        as "unknown error", so the message also goes to stderr.
+        """
+        self.log(message, Fmi2Status.error)
+        print(message, file=sys.stderr, flush=True)
+
+    def _set_parameter(self, name, value):
+        if self._initialized:
+            message = (f"{MODEL_NAME} ({self.instance_name}): parameter '{name}' is fixed: it cannot be "
+                       "changed after initialisation")
+            self._fatal(message)
+            raise RuntimeError(message)
+        self._par[name] = value
+        self._model = None
+        self._cache = None
+
+    def _build(self):
+        """(car, step) for the current parameters; ``step(y, u, dt)`` advances one communication step.
+
+        An invalid value raises the physics' ParameterError (naming the parameter,
+        value, unit and allowed range), reported first by :meth:`_fatal`.
+        """
+        if self._model is None:
+            try:
+                self._model = self._construct()
+            except Exception as e:
+                self._fatal(f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {e}")
+                raise
+        return self._model
+
+    def _construct(self):
+        phys = self._phys
+        params = phys.QuarterCarParameters(**{n: self._par[n] for n in phys.QuarterCarParameters.SPECS})
+        max_step = phys.check_real("internal_step", self._par["internal_step"], minimum=0.0, unit="s")
+        car = self._qc.QuarterCar(params)
+        integrators = importlib.import_module(phys.__name__ + ".integrators")
+        rk4 = integrators.RK4
+        if params.start == "equilibrium":
+            ss = car.state_space()
+            cache = {}
+
+            def step(y, u, dt):
+                mats = cache.get(dt)
+                if mats is None:
+                    n_sub, hs = integrators.substeps(dt, max_step)
+                    M, N0, _ = integrators.linear_step_matrices(ss.A, ss.B, hs, rk4, n_sub)
+                    if len(cache) > 16:
+                        cache.clear()
+                    mats = cache[dt] = (M, N0)
+                return mats[0] @ y + mats[1] @ u
+        else:
+            def step(y, u, dt):
+                n_sub, hs = integrators.substeps(dt, max_step)
+                F, h, hdot, F_exc = u
+                f = lambda tau, yy: car.rhs(yy, F, h, hdot, F_exc)  # noqa: E731  (inputs held)
+                for _ in range(n_sub):
+                    y = rk4.step(f, 0.0, y, hs)
+                return y
+        return car, step
+
+    def _state(self):
+        car, _ = self._build()
+        return car, (self._y if self._initialized else car.initial_state())
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t = float(start_time)
+
+    def exit_initialization_mode(self):
+        car, _ = self._build()  # validates; reports and raises if invalid
+        self._y = car.initial_state()
+        self._initialized = True
+        self._cache = None
+
+    # ------------------------------------------------------------ inputs / outputs
+    def _set_input(self, name, value):
+        self._u[name] = float(value)
+        self._cache = None
+
+    def _accelerations(self):
+        if self._cache is None:
+            car, y = self._state()
+            u = self._u
+            self._cache = car.accelerations(y, u["F"], u["h"], u["hdot"], u["F_exc"])
+        return self._cache
+
+    def _mount_input(self):
+        car, y = self._state()
+        return car.mount_input(y)
+
+    # ------------------------------------------------------------ stepping
+    def do_step(self, current_time, step_size):
+        if not step_size >= 0.0:
+            self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
+            return False
+        _, step = self._build()
+        u = np.array([self._u[n] for n in INPUTS])
+        y = step(self._y, u, self._same_step(step_size))
+        if not np.isfinite(y).all():
+            self.log(f"{MODEL_NAME}: the state is not finite after the step from t = {current_time!r} s "
+                     f"(inputs {self._u}): check the inputs and internal_step = "
+                     f"{self._par['internal_step']!r} s", Fmi2Status.error)
+            return False
+        self._y = y
+        self._t = current_time + step_size
+        self._cache = None
+        return True
+
+    def _same_step(self, step_size):
+        """``step_size``, or the previous step if within SAME_STEP of it (see SAME_STEP)."""
+        if self._dt is not None and abs(step_size - self._dt) <= SAME_STEP * self._dt:
+            return self._dt
+        self._dt = float(step_size)
+        return self._dt
+
+    # ------------------------------------------------------------ FMU state
+    def _get_fmu_state(self):
+        return {"par": dict(self._par), "u": dict(self._u), "t": self._t, "dt": self._dt,
+                "initialized": self._initialized,
+                "y": None if self._y is None else [float(a) for a in self._y]}
+
+    def _set_fmu_state(self, state):
+        if state["par"] != self._par:
+            self._par = dict(state["par"])
+            self._model = None
+        self._u = {n: float(state["u"][n]) for n in INPUTS}
+        self._t, self._dt = state["t"], state["dt"]
+        self._y = None if state["y"] is None else np.array(state["y"], dtype=float)
+        self._initialized = state["initialized"]
+        self._cache = None

@@ -1,0 +1,231 @@
+"""RoadProfile: an ISO 8608 harmonic road profile h(t) as an FMI 2.0 co-simulation slave.
+
+Thin slave: the profile is ``fmu_mount_physics.road.HarmonicRoad`` built from
+a ``RoadSpec`` of the parameters, from the copy of ``fmu_mount.physics``
+shipped in ``resources/`` (see hydraulic_mount_fmu.py for how it is loaded).
+The same spec (class, speed, length, seed, band, waviness) gives the same
+profile as the physics generator, bit for bit.
+
+* No inputs; outputs ``h`` (m) and ``hdot`` (m/s) are the exact harmonic
+  sum and its time derivative at the current communication point.
+* Time bookkeeping: while the master keeps a constant step, the current
+  time is ``t_b + k dt`` (never a running sum), so it equals a master's
+  ``k * dt`` grid exactly; a new step size (or a jump) starts a new base.
+* FMU state covers parameters and the time bookkeeping.
+
+Keep the class declaration on one line deriving directly from Fmi2Slave
+(pythonfmu finds it with a regex) and no ``from __future__`` import.
+"""
+import hashlib
+import importlib
+import importlib.util
+import json
+import os
+import sys
+
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+MODEL_NAME = "RoadProfile"
+PHYSICS_PACKAGE = "fmu_mount_physics"
+START_VALUES_FILE = "start_values.json"
+INPUTS = ()
+OUTPUT_DEPENDENCIES = {"h": {}, "hdot": {}}
+INITIAL_DEPENDENCIES = {}
+# FMI unit of each RoadSpec field (the physics writes spatial frequencies as
+# "cycles/m"; the FMU declares the SI unit 1/m).
+UNIT_OF = {"speed": "m/s", "length": "m", "n_min": "1/m", "n_max": "1/m", "waviness": "1"}
+# Relative tolerance for recognising the master's step as the same constant step.
+SAME_STEP = 1e-9
+
+
+def _load_physics(resources):
+    """Import the physics package shipped in ``resources`` under a name unique to that folder.
+
+    A plain ``import fmu_mount_physics`` would be cached process-wide and a
+    second FMU would run the first one's copy (whose folder may be gone).
+    """
+    if not resources:
+        raise RuntimeError(f"{MODEL_NAME}: no resources folder given; the physics ships in resources/")
+    pkg_dir = os.path.realpath(os.path.join(resources, PHYSICS_PACKAGE))
+    init = os.path.join(pkg_dir, "__init__.py")
+    if not os.path.isfile(init):
+        raise RuntimeError(f"{MODEL_NAME}: {init} is missing; the FMU was built without its physics")
+    key = PHYSICS_PACKAGE + "_" + hashlib.sha1(
+        f"{pkg_dir}:{os.stat(init).st_mtime_ns}".encode()).hexdigest()[:16]
+    mod = sys.modules.get(key)
+    if mod is None:
+        spec = importlib.util.spec_from_file_location(key, init, submodule_search_locations=[pkg_dir])
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[key] = mod
+        try:
+            spec.loader.exec_module(mod)
+        except BaseException:
+            del sys.modules[key]
+            raise
+    return mod
+
+
+def _start_overrides(resources):
+    path = os.path.join(resources, START_VALUES_FILE) if resources else ""
+    if path and os.path.isfile(path):
+        with open(path) as f:
+            return json.load(f)
+    return {}
+
+
+def _with_attributes(var, **attrs):
+    """Add FMI attributes pythonfmu does not write (unit, min, max) to ``var``'s type element."""
+    attrs = {k: v for k, v in attrs.items() if v is not None}
+    to_xml = var.to_xml
+
+    def to_xml_with_attributes():
+        el = to_xml()
+        for k, v in attrs.items():
+            el[0].set(k, v if isinstance(v, str) else (str(v) if isinstance(v, int) else f"{v:.16g}"))
+        return el
+
+    var.to_xml = to_xml_with_attributes
+    return var
+
+
+def _describe(text, unit, spec):
+    parts = []
+    if spec.minimum is not None:
+        parts.append(f"{'>=' if spec.min_inclusive else '>'} {spec.minimum:.10g}")
+    if spec.maximum is not None:
+        parts.append(f"<= {spec.maximum:.10g}")
+    if unit is not None:
+        text += " [" + ("dimensionless" if unit == "1" else unit) + "]"
+    return text + ("; must be " + " and ".join(parts) if parts else "")
+
+
+class RoadProfile(Fmi2Slave):
+    author = "fmu-mount"
+    description = ("ISO 8608 road profile as a sum of harmonics h(s) = sum a_k cos(2 pi n_k s + phi_k) at "
+                   "s = speed * t, with random phases from the seed (same profile as "
+                   "fmu_mount.physics.road.HarmonicRoad for the same parameters). Outputs the exact h and "
+                   "hdot at the current communication point; no inputs.")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.001)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        phys = self._phys = _load_physics(self.resources)
+        self._road_mod = importlib.import_module(phys.__name__ + ".road")
+        specs = self._road_mod.RoadSpec.SPECS
+        overrides = _start_overrides(self.resources)
+        unknown = sorted(set(overrides) - set(specs))
+        if unknown:
+            raise RuntimeError(f"{MODEL_NAME}: {START_VALUES_FILE} names unknown parameters {unknown}")
+        self._initialized = False
+        self._road = None
+        self._cache = None  # (t, (h, hdot))
+        self._t = 0.0
+        self._tb, self._dt, self._k = 0.0, None, 0
+
+        self.register_variable(_with_attributes(Real(
+            "h", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+            description="road height at the current time [m]", getter=lambda: self._values()[0]),
+            unit="m"), nested=False)
+        self.register_variable(_with_attributes(Real(
+            "hdot", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+            description="rate of the road height, exact time derivative of h [m/s]",
+            getter=lambda: self._values()[1]), unit="m/s"), nested=False)
+
+        self._par = {}
+        for name, spec in specs.items():
+            value = overrides.get(name, spec.default)
+            self._par[name] = value
+            common = dict(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                          getter=lambda n=name: self._par[n],
+                          setter=lambda val, n=name: self._set_parameter(n, val))
+            if spec.kind == "choice":
+                var = String(name, start=value, description=f"{spec.description}; one of: "
+                             + ", ".join(spec.choices), **common)
+            elif spec.kind == "int":
+                var = _with_attributes(Integer(name, start=int(value), description=_describe(
+                    spec.description + " (integer)", None, spec), **common), min=int(spec.minimum),
+                    max=int(spec.maximum))
+            else:
+                unit = UNIT_OF[name]
+                text = spec.description
+                if unit == "1/m" and "cycles" not in text:
+                    text += ", in cycles per metre"
+                var = _with_attributes(Real(name, start=value, description=_describe(text, unit, spec),
+                                            **common), unit=unit, min=spec.minimum, max=spec.maximum)
+            self.register_variable(var, nested=False)
+
+    # ------------------------------------------------------------ set-up
+    def _fatal(self, message):
+        """Report an error before raising (pythonfmu turns the exception into fmi2Fatal).
+
+        pythonfmu 0.7.0 forwards log messages only when the host enabled logging
+        (fmpy's simulate_fmu does not by default) and reports the exception itself
+        as "unknown error", so the message also goes to stderr.
+        """
+        self.log(message, Fmi2Status.error)
+        print(message, file=sys.stderr, flush=True)
+
+    def _set_parameter(self, name, value):
+        if self._initialized:
+            message = (f"{MODEL_NAME} ({self.instance_name}): parameter '{name}' is fixed: it cannot be "
+                       "changed after initialisation")
+            self._fatal(message)
+            raise RuntimeError(message)
+        self._par[name] = value
+        self._road = None
+        self._cache = None
+
+    def _build(self):
+        """The HarmonicRoad of the current parameters (RoadSpec validates them)."""
+        if self._road is None:
+            rm = self._road_mod
+            try:
+                self._road = rm.HarmonicRoad(rm.RoadSpec(**self._par))
+            except Exception as e:
+                self._fatal(f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {e}")
+                raise
+        return self._road
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t = self._tb = float(start_time)
+        self._dt, self._k = None, 0
+        self._cache = None
+
+    def exit_initialization_mode(self):
+        self._build()  # validates; reports and raises if invalid
+        self._initialized = True
+
+    # ------------------------------------------------------------ outputs
+    def _values(self):
+        t = self._t
+        if self._cache is None or self._cache[0] != t:
+            self._cache = (t, self._build().height_and_rate(t))
+        return self._cache[1]
+
+    # ------------------------------------------------------------ stepping
+    def do_step(self, current_time, step_size):
+        if not step_size >= 0.0:
+            self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
+            return False
+        dt = self._dt
+        if (dt is not None and abs(step_size - dt) <= SAME_STEP * dt
+                and abs(current_time - (self._tb + self._k * dt)) <= SAME_STEP * max(abs(current_time), dt)):
+            self._k += 1
+        else:  # first step, new step size or a jump: new base
+            self._tb, self._dt, self._k = float(current_time), float(step_size), 1
+        self._t = self._tb + self._k * self._dt
+        return True
+
+    # ------------------------------------------------------------ FMU state
+    def _get_fmu_state(self):
+        return {"par": dict(self._par), "t": self._t, "tb": self._tb, "dt": self._dt, "k": self._k,
+                "initialized": self._initialized}
+
+    def _set_fmu_state(self, state):
+        if state["par"] != self._par:
+            self._par = dict(state["par"])
+            self._road = None
+        self._t, self._tb, self._dt, self._k = state["t"], state["tb"], state["dt"], state["k"]
+        self._initialized = state["initialized"]
+        self._cache = None
