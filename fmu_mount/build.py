@@ -79,7 +79,7 @@ def _mount_reference_input(t):
 def _car_reference_input(t):
     """A 20 N, 2 Hz engine force on a flat road, with no mount force."""
     z = np.zeros_like(t)
-    return {"F": z, "h": z, "hdot": z, "F_exc": 20.0 * np.sin(2.0 * math.pi * 2.0 * t)}
+    return {"F": z, "F_rate": z, "h": z, "hdot": z, "F_exc": 20.0 * np.sin(2.0 * math.pi * 2.0 * t)}
 
 
 REFERENCE_INPUTS = {"HydraulicMount": _mount_reference_input, "QuarterCar": _car_reference_input,

@@ -4,12 +4,17 @@ Connections (FMU variable names)::
 
     RoadProfile.h    -> QuarterCar.h        RoadProfile.hdot -> QuarterCar.hdot
     QuarterCar.x     -> HydraulicMount.x    QuarterCar.v     -> HydraulicMount.v
-    HydraulicMount.F -> QuarterCar.F
+    HydraulicMount.F -> QuarterCar.F        HydraulicMount.F_rate -> QuarterCar.F_rate
 
 plus the engine force ``QuarterCar.F_exc = A sin(2 pi f t)`` set by the master
-at every communication point.  Gauss-Seidel order: road, vehicle, mount, then
-the force fed back; the mount's ``x`` is a rate pair with ``v`` (it is fed the
-linear interpolation of the vehicle's motion over the step).
+at every communication point.  The rates make the vehicle hold the force and
+the road to first order over a step (``h + hdot tau``, ``F + F_rate tau``);
+without them (zero-order hold) the error at 1 ms is about 9 % of the RMS
+force on the class C road instead of under 1 %.  Gauss-Seidel order: vehicle, mount, then
+the force fed back (the road, a pure source, steps last so that the vehicle
+integrates the road from ``h_k`` with ``hdot_k``); the mount's ``x`` is a
+rate pair with ``v`` (it is fed the linear interpolation of the vehicle's
+motion over the step).
 
 The monolithic reference integrates the same physics as one linear system
 (:func:`fmu_mount.physics.simulate_coupled`, exact for inputs interpolated
@@ -34,8 +39,9 @@ CONNECTIONS = (
     Connection("car", "x", "mount", "x"),
     Connection("car", "v", "mount", "v"),
     Connection("mount", "F", "car", "F"),
+    Connection("mount", "F_rate", "car", "F_rate"),
 )
-ORDER = ("road", "car", "mount")
+ORDER = ("car", "mount", "road")
 FMU_FILES = {"road": "RoadProfile.fmu", "car": "QuarterCar.fmu", "mount": "HydraulicMount.fmu"}
 
 

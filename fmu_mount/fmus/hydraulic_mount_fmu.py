@@ -52,6 +52,7 @@ INPUTS = ("x", "v")
 # linear in x and v with fixed-parameter factors; p1 = (A_p x - V)/C_u).
 OUTPUT_DEPENDENCIES = {
     "F": {"x": "fixed", "v": "fixed"},
+    "F_rate": {"v": "fixed"},
     "p1": {"x": "fixed"},
     "p2": {},
     **{f"q_channel[{k}]": {} for k in range(1, N_MAX + 1)},
@@ -60,7 +61,7 @@ OUTPUT_DEPENDENCIES = {
 }
 # Inputs each output depends on in Initialization Mode (besides the parameters):
 # with initial_state = "equilibrium" the initial state is a function of x.
-INITIAL_DEPENDENCIES = {"F": ("x", "v"), "p1": ("x",), "p2": ("x",)}
+INITIAL_DEPENDENCIES = {"F": ("x", "v"), "F_rate": ("x", "v"), "p1": ("x",), "p2": ("x",)}
 
 
 def _load_physics(resources):
@@ -224,6 +225,9 @@ class HydraulicMount(Fmi2Slave):
 
         out("F", "N", "transmitted force F = K_r x + B_r v + A_p p1 [N], tension positive; direct "
             "feedthrough from x and v", self._force)
+        out("F_rate", "N/s", "rate of the transmitted force dF/dt = K_r v + A_p dp1/dt [N/s] (without "
+            "B_r dv/dt, which needs the acceleration); lets a vehicle hold F to first order over a step; "
+            "direct feedthrough from v", self._force_rate)
         out("p1", "Pa", "upper-chamber pressure [Pa]; direct feedthrough from x", lambda: self._outputs()[1])
         out("p2", "Pa", "lower-chamber pressure [Pa]", lambda: self._outputs()[2])
         for k in range(1, N_MAX + 1):
@@ -326,6 +330,10 @@ class HydraulicMount(Fmi2Slave):
     def _force(self):
         mount, y = self._state()
         return mount.force(y, self._x_now, self.v)
+
+    def _force_rate(self):
+        mount, y = self._state()
+        return mount.force_rate(y, self._x_now, self.v)
 
     def _outputs(self):
         if self._cache is None:

@@ -5,18 +5,19 @@ Thin slave: variables and stepping only; the equations are
 ``fmu_mount.physics`` shipped in ``resources/`` (see hydraulic_mount_fmu.py
 for how it is loaded).
 
-* Inputs ``F`` (mount force, N, tension positive), ``h`` (road height, m),
-  ``hdot`` (its rate, m/s) and ``F_exc`` (engine force, N) are held
-  constant over a communication step (zero-order hold).
+* Inputs ``F`` (mount force, N, tension positive), ``F_rate`` (its rate,
+  N/s), ``h`` (road height, m), ``hdot`` (its rate, m/s) and ``F_exc``
+  (engine force, N).  Over a communication step the force and the road
+  follow the first-order hold ``F_k + F_rate_k tau`` and ``h_k + hdot_k
+  tau`` (``QuarterCarStepper``); with ``F_rate`` and ``hdot`` left at 0 this
+  is the zero-order hold.  ``F_exc`` is held constant.
 * ``x``, ``v`` (the mount's inputs, x_e - y_c and v_e - v_c) and the
   positions and velocities depend on the state only: no direct feedthrough,
   so the loop with the mount has no algebraic loop.  The accelerations have
   direct feedthrough from the force and road inputs.
-* Stepping: RK4 substeps of at most ``internal_step``.  With ``start =
-  equilibrium`` the model is linear and a communication step is one
-  matrix-vector product with the RK4 substep map composed over the substeps
-  (``integrators.linear_step_matrices``: equal to stepping, to rounding);
-  with ``start = rest`` (gravity acts) RK4 is stepped on ``QuarterCar.rhs``.
+* Stepping: ``QuarterCar.stepper(internal_step)`` of the physics (RK4
+  substeps; one cached matrix-vector product per step in equilibrium
+  coordinates, equal to stepping to rounding).
 * FMU state covers parameters, inputs, time and the ODE state.
 
 Keep the class declaration on one line deriving directly from Fmi2Slave
@@ -41,7 +42,7 @@ START_VALUES_FILE = "start_values.json"
 # takes ~10 values over 1000 steps in fmpy), and reusing the previous value keeps
 # one cached step map for a constant-step run.
 SAME_STEP = 1e-9
-INPUTS = ("F", "h", "hdot", "F_exc")
+INPUTS = ("F", "F_rate", "h", "hdot", "F_exc")
 STATE_OUTPUTS = ("x_e", "y_c", "z_w", "v_e", "v_c", "v_w")
 # M_e a_e = F_exc - F;  M_b a_c = F - susp;  M_w a_w = susp - K_t (z_w - h) - B_t (v_w - hdot)
 # (each linear in its inputs with fixed-parameter factors; the gravity term is a constant).
@@ -119,8 +120,10 @@ def _describe(text, unit, spec=None):
 class QuarterCar(Fmi2Slave):
     author = "fmu-mount"
     description = ("Quarter car carrying the engine on one mount (Lin 2023 eq. 23): engine x_e, body y_c, "
-                   "wheel z_w, upward positive. Inputs F (mount force, tension positive), road h, hdot "
-                   "and engine force F_exc are held over a step (zero-order hold). Outputs x = x_e - y_c "
+                   "wheel z_w, upward positive. Inputs F (mount force, tension positive) with its rate "
+                   "F_rate, road h with its rate hdot, and engine force F_exc; over a step F and h follow "
+                   "the first-order hold F + F_rate*tau, h + hdot*tau (rates 0: zero-order hold) and "
+                   "F_exc is held. Outputs x = x_e - y_c "
                    "and v = v_e - v_c feed the mount and depend on the state only; accelerations have "
                    "direct feedthrough.")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=0.001)
@@ -145,16 +148,21 @@ class QuarterCar(Fmi2Slave):
         self._cache = None
 
         input_desc = {
-            "F": ("N", "mount force, tension positive (F > 0 pulls the engine down and the body up) [N]"),
-            "h": ("m", "road height under the tyre [m]"),
-            "hdot": ("m/s", "rate of the road height [m/s]; enters the tyre damping B_t"),
-            "F_exc": ("N", "excitation force on the engine, upward positive [N]"),
+            "F": ("N", "mount force, tension positive (F > 0 pulls the engine down and the body up) [N]; "
+                  "over a step F + F_rate*tau"),
+            "F_rate": ("N/s", "rate of the mount force [N/s], the slope of its first-order hold over a "
+                              "step (connect the mount's F_rate; 0 holds F constant)"),
+            "h": ("m", "road height under the tyre [m]; over a step h + hdot*tau"),
+            "hdot": ("m/s", "rate of the road height [m/s]: the slope of its first-order hold (0 holds h "
+                            "constant) and the input of the tyre damping B_t"),
+            "F_exc": ("N", "excitation force on the engine, upward positive [N]; held constant over a "
+                           "communication step"),
         }
         for name in INPUTS:
             unit, desc = input_desc[name]
             self.register_variable(_with_attributes(Real(
                 name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, start=0.0,
-                description=desc + "; held constant over a communication step",
+                description=desc,
                 getter=lambda n=name: self._u[n], setter=lambda val, n=name: self._set_input(n, val)),
                 unit=unit), nested=False)
 
@@ -249,32 +257,9 @@ class QuarterCar(Fmi2Slave):
     def _construct(self):
         phys = self._phys
         params = phys.QuarterCarParameters(**{n: self._par[n] for n in phys.QuarterCarParameters.SPECS})
-        max_step = phys.check_real("internal_step", self._par["internal_step"], minimum=0.0, unit="s")
         car = self._qc.QuarterCar(params)
-        integrators = importlib.import_module(phys.__name__ + ".integrators")
-        rk4 = integrators.RK4
-        if params.start == "equilibrium":
-            ss = car.state_space()
-            cache = {}
-
-            def step(y, u, dt):
-                mats = cache.get(dt)
-                if mats is None:
-                    n_sub, hs = integrators.substeps(dt, max_step)
-                    M, N0, _ = integrators.linear_step_matrices(ss.A, ss.B, hs, rk4, n_sub)
-                    if len(cache) > 16:
-                        cache.clear()
-                    mats = cache[dt] = (M, N0)
-                return mats[0] @ y + mats[1] @ u
-        else:
-            def step(y, u, dt):
-                n_sub, hs = integrators.substeps(dt, max_step)
-                F, h, hdot, F_exc = u
-                f = lambda tau, yy: car.rhs(yy, F, h, hdot, F_exc)  # noqa: E731  (inputs held)
-                for _ in range(n_sub):
-                    y = rk4.step(f, 0.0, y, hs)
-                return y
-        return car, step
+        stepper = car.stepper(self._par["internal_step"])
+        return car, stepper
 
     def _state(self):
         car, _ = self._build()
@@ -310,9 +295,10 @@ class QuarterCar(Fmi2Slave):
         if not step_size >= 0.0:
             self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
             return False
-        _, step = self._build()
-        u = np.array([self._u[n] for n in INPUTS])
-        y = step(self._y, u, self._same_step(step_size))
+        _, stepper = self._build()
+        u = self._u
+        y = stepper.advance(self._y, np.array([u["F"], u["h"], u["hdot"], u["F_exc"]]),
+                            np.array([u["F_rate"], u["hdot"], 0.0, 0.0]), self._same_step(step_size))
         if not np.isfinite(y).all():
             self.log(f"{MODEL_NAME}: the state is not finite after the step from t = {current_time!r} s "
                      f"(inputs {self._u}): check the inputs and internal_step = "

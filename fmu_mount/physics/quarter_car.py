@@ -66,6 +66,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._checks import ParameterError, check_real, check_vector
+from .integrators import RK4, Integrator, linear_step_matrices, substeps
 from .linear import LinearSystem, exact_response, uniform_step
 from .mount import HydraulicMount
 from .parameters import QuarterCarParameters
@@ -159,6 +160,9 @@ class QuarterCar:
         return np.array([xe, yc, zw, 0.0, 0.0, 0.0])
 
     # ----------------------------------------------------------- state space
+    def stepper(self, max_step: float = 1e-4, integrator: Integrator = RK4) -> "QuarterCarStepper":
+        return QuarterCarStepper(self, max_step, integrator)
+
     def state_space(self) -> LinearSystem:
         """(A, B, C, D) from inputs ``(F, h, hdot, F_exc)`` to :attr:`output_names`.
 
@@ -194,6 +198,50 @@ class QuarterCar:
         C[9, 0], C[9, 1] = 1.0, -1.0
         C[10, 3], C[10, 4] = 1.0, -1.0
         return LinearSystem(A, B, C, D, CAR_STATE_NAMES, CAR_INPUT_NAMES, CAR_OUTPUT_NAMES)
+
+
+class QuarterCarStepper:
+    """Fixed-step integration of the car over communication steps with first-order-hold inputs.
+
+    Over ``[t_k, t_k + dt]`` the inputs follow ``u(t_k + tau) = u_k + r_k tau``
+    with ``u = [F, h, hdot, F_exc]`` and slopes ``r = [F_rate, hdot, 0, 0]``:
+    the road height advances with its own rate and the mount force with the
+    rate the mount reports (zero slope gives the classic zero-order hold).
+    RK4 substeps of at most ``max_step``; in equilibrium coordinates the
+    model is linear and the step is the scheme's own composed linear map
+    (cached per ``dt``, equal to stepping to rounding), in 'rest' mode
+    (gravity acts) RK4 is stepped on :meth:`QuarterCar.rhs`.
+    """
+
+    def __init__(self, car: "QuarterCar", max_step: float = 1e-4, integrator: Integrator = RK4):
+        self.car = car
+        self.max_step = check_real("internal_step", max_step, minimum=0.0, unit="s")
+        self.integrator = integrator
+        self._ss = car.state_space() if car.params.start == "equilibrium" else None
+        self._cache = {}
+
+    def advance(self, y, u, r, dt: float) -> np.ndarray:
+        """State after ``dt`` from ``y`` with inputs ``u`` (4) and their slopes ``r`` (4)."""
+        if self._ss is not None:
+            mats = self._cache.get(dt)
+            if mats is None:
+                n_sub, h = substeps(dt, self.max_step)
+                if len(self._cache) > 16:
+                    self._cache.clear()
+                mats = self._cache[dt] = linear_step_matrices(self._ss.A, self._ss.B, h, self.integrator, n_sub)
+            M, N0, N1 = mats
+            return M @ y + N0 @ u + N1 @ r
+        n_sub, h = substeps(dt, self.max_step)
+        rhs = self.car.rhs
+        step = self.integrator.step
+        u = np.asarray(u, dtype=float)
+        r = np.asarray(r, dtype=float)
+        for j in range(n_sub):
+            def f(tau, yy, t0=j * h):
+                w = u + r * (t0 + tau)
+                return rhs(yy, w[0], w[1], w[2], w[3])
+            y = step(f, 0.0, y, h)
+        return y
 
 
 def _check_pair(car, mount):

@@ -23,11 +23,12 @@ from ..physics import DESIGNS
 
 __all__ = ["KINDS", "Scenario", "ScenarioError", "load_scenario", "parse_scenario", "METRICS"]
 
-KINDS = ("sine_dwell", "step", "csv", "coupled")
+KINDS = ("sine_dwell", "sine", "step", "csv", "coupled")
 
 # Metrics each kind can compute (definitions: fmu_mount/physics/metrics.py and docs/scenarios.md).
 METRICS = {
     "sine_dwell": ("dynamic_stiffness", "loss_angle", "decoupler_flow_share", "peak_F", "rms_F"),
+    "sine": ("rms_F", "peak_F"),
     "step": ("rms_F", "peak_F", "overshoot_F", "undershoot_F", "settling_time_F", "final_F"),
     "csv": ("rms_F", "peak_F"),
     "coupled": ("rms_F", "peak_F", "T_a", "T_xe_yc", "rms_a_e", "rms_a_c", "rms_x", "peak_x"),
@@ -77,6 +78,7 @@ SCHEMA = {
     "kind": (STR, REQUIRED, _one_of(*KINDS)),
     "designs": (LIST, ["C1"], None),
     "custom_designs": (TABLE, {}, None),
+    "variants": (LIST, [], None),
     "mount": (TABLE, {}, None),
     "car": (TABLE, {}, None),
     "road": (TABLE, {}, None),
@@ -86,7 +88,8 @@ SCHEMA = {
 }
 EXCITATION = {
     "sine_dwell": {
-        "amplitude_m": (NUMBER, REQUIRED, _positive),
+        "amplitude_m": ("number or list", REQUIRED, None),
+        "pairing": (STR, "product", _one_of("product", "zip")),
         "frequencies_hz": (LIST, None, None),
         "f_min_hz": (NUMBER, None, _positive),
         "f_max_hz": (NUMBER, None, _positive),
@@ -94,6 +97,11 @@ EXCITATION = {
         "spacing": (STR, "log", _one_of("log", "linear")),
         "settle_cycles": (INT, 10, _at_least(0)),
         "measure_cycles": (INT, 5, _at_least(1)),
+    },
+    "sine": {
+        "amplitude_m": (NUMBER, REQUIRED, _positive),
+        "frequency_hz": (NUMBER, REQUIRED, _positive),
+        "duration_s": (NUMBER, REQUIRED, _positive),
     },
     "step": {
         "amplitude_m": (NUMBER, REQUIRED, _finite),
@@ -121,6 +129,10 @@ OUTPUTS = {
     "metrics": (LIST, None, None),
     "plots": (BOOL, True, None),
 }
+VARIANT = {
+    "label": (STR, REQUIRED, None),
+    "mount": (TABLE, {}, None),
+}
 CUSTOM_DESIGN = {
     "channels": (LIST, REQUIRED, None),
     "description": (STR, "", None),
@@ -128,6 +140,8 @@ CUSTOM_DESIGN = {
 
 
 def _type_ok(kind, v):
+    if kind == "number or list":
+        return _type_ok(NUMBER, v) or isinstance(v, list)
     if kind == NUMBER:
         return isinstance(v, (int, float)) and not isinstance(v, bool)
     if kind == INT:
@@ -181,6 +195,7 @@ class Scenario:
     excitation: dict
     solver: dict
     outputs: dict
+    variants: tuple = ()
     base_dir: Path = field(default=Path("."))
 
     @property
@@ -197,6 +212,23 @@ class Scenario:
         space = np.geomspace if e["spacing"] == "log" else np.linspace
         return [float(f) for f in space(e["f_min_hz"], e["f_max_hz"], e["points"])]
 
+    def dwell_points(self):
+        """(frequency_hz, amplitude_m) of every dwell: the product of frequencies and amplitudes
+        (amplitude-major) or, with ``pairing = "zip"``, the pairs in order."""
+        amps = self.excitation["amplitude_m"]
+        amps = amps if isinstance(amps, list) else [amps]
+        freqs = self.frequencies()
+        if self.excitation["pairing"] == "zip":
+            return list(zip(freqs, amps))
+        return [(f, a) for a in amps for f in freqs]
+
+    def cases(self):
+        """(case label, design, variant mount overrides) for every design x variant."""
+        if not self.variants:
+            return [(d, d, {}) for d in self.designs]
+        return [(f"{d}-{v['label']}" if len(self.designs) > 1 else v["label"], d, v["mount"])
+                for d in self.designs for v in self.variants]
+
     def channels_of(self, design: str):
         """(area, length) pairs of a custom design, or None for a catalogue design."""
         return self.custom_designs.get(design)
@@ -204,12 +236,14 @@ class Scenario:
 
 DEFAULT_VARIABLES = {
     "sine_dwell": ["x", "v", "F"],
+    "sine": ["x", "v", "F"],
     "step": ["x", "F"],
     "csv": ["x", "v", "F"],
     "coupled": ["x", "v", "F", "x_e", "y_c", "z_w", "a_e", "a_c", "h"],
 }
 DEFAULT_METRICS = {
     "sine_dwell": ["dynamic_stiffness", "loss_angle"],
+    "sine": ["peak_F", "rms_F"],
     "step": ["rms_F", "peak_F", "overshoot_F", "final_F"],
     "csv": ["rms_F", "peak_F"],
     "coupled": ["rms_F", "T_a", "T_xe_yc", "rms_a_e"],
@@ -255,9 +289,18 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir=".", default
                                 + ", ".join(list(DESIGNS) + list(custom)))
     if len(set(designs)) != len(designs):
         raise ScenarioError(source, "designs", f"= {designs!r} lists a design twice")
+    variants = []
+    for k, v in enumerate(top["variants"]):
+        d = _table(source, f"variants[{k}]", v, VARIANT)
+        variants.append(d)
+    labels = [v["label"] for v in variants]
+    if len(set(labels)) != len(labels):
+        raise ScenarioError(source, "variants", f"labels {labels!r} repeat; each must be unique")
     # parameter tables: names are FMU variables (checked by the runner); values scalars
-    for table in ("mount", "car", "road"):
-        for key, v in top[table].items():
+    tables = [(t, top[t]) for t in ("mount", "car", "road")]
+    tables += [(f"variants[{k}].mount", v["mount"]) for k, v in enumerate(variants)]
+    for table, values in tables:
+        for key, v in values.items():
             if not isinstance(v, (int, float, str, bool)) or (isinstance(v, float) and not math.isfinite(v)):
                 raise ScenarioError(source, f"{table}.{key}", f"= {v!r} must be a finite number, an "
                                     "integer, a string or a boolean")
@@ -267,6 +310,13 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir=".", default
                 raise ScenarioError(source, table, f"is only used by kind 'coupled', not {kind!r}")
     # kind-specific consistency
     if kind == "sine_dwell":
+        amps = exc["amplitude_m"] if isinstance(exc["amplitude_m"], list) else [exc["amplitude_m"]]
+        if not amps:
+            raise ScenarioError(source, "excitation.amplitude_m", "is empty")
+        for k, a in enumerate(amps):
+            key = "excitation.amplitude_m" + (f"[{k}]" if isinstance(exc["amplitude_m"], list) else "")
+            if not _type_ok(NUMBER, a) or not (a > 0 and math.isfinite(a)):
+                raise ScenarioError(source, key, f"= {a!r} must be a finite number > 0")
         listed = exc["frequencies_hz"] is not None
         ranged = exc["f_min_hz"] is not None or exc["f_max_hz"] is not None
         if listed == ranged:
@@ -285,6 +335,11 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir=".", default
             if exc["f_min_hz"] >= exc["f_max_hz"] and exc["points"] > 1:
                 raise ScenarioError(source, "excitation.f_max_hz", f"= {exc['f_max_hz']!r} must be > "
                                     f"f_min_hz ({exc['f_min_hz']!r})")
+        if exc["pairing"] == "zip":
+            n_f = len(exc["frequencies_hz"]) if listed else exc["points"]
+            if len(amps) != n_f:
+                raise ScenarioError(source, "excitation.amplitude_m", f"has {len(amps)} values; pairing "
+                                    f"'zip' needs one per frequency ({n_f})")
     if kind == "step" and exc["step_time_s"] >= exc["duration_s"]:
         raise ScenarioError(source, "excitation.step_time_s", f"= {exc['step_time_s']!r} must be < "
                             f"duration_s ({exc['duration_s']!r})")
@@ -317,7 +372,7 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir=".", default
     return Scenario(source=source, name=top["name"] or default_name, description=top["description"],
                     kind=kind, designs=tuple(designs), custom_designs=custom, mount=dict(top["mount"]),
                     car=dict(top["car"]), road=dict(top["road"]), excitation=exc, solver=solver,
-                    outputs=outputs, base_dir=Path(base_dir))
+                    outputs=outputs, variants=tuple(variants), base_dir=Path(base_dir))
 
 
 def load_scenario(path) -> Scenario:

@@ -50,8 +50,11 @@ def check_parameters(scenario: Scenario, fmu_dir) -> None:
     for table, comp in tables.items():
         variables = _model_variables(Path(fmu_dir) / FMU_FILES[comp])
         params = {n: v for n, v in variables.items() if v.causality == "parameter"}
-        for key, value in getattr(scenario, table).items():
-            path = f"{table}.{key}"
+        values = [(table, getattr(scenario, table))]
+        if table == "mount":
+            values += [(f"variants[{k}].mount", v["mount"]) for k, v in enumerate(scenario.variants)]
+        for prefix, key, value in [(p, k, v) for p, vals in values for k, v in vals.items()]:
+            path = f"{prefix}.{key}"
             if key not in params:
                 raise ScenarioError(scenario.source, path, "is not a parameter of " + FMU_FILES[comp]
                                     + "; allowed: " + ", ".join(params))
@@ -68,39 +71,38 @@ def check_parameters(scenario: Scenario, fmu_dir) -> None:
                     raise ScenarioError(scenario.source, path, f"= {value!r} is outside [{lo}, {hi}] "
                                         f"({var.unit or 'no unit'})")
     # the physics validates the values too (ranges the FMI min cannot express, e.g. > 0)
-    for design in scenario.designs:
+    for label, design, overrides in scenario.cases():
         try:
-            mount_from_flat({k: v for k, v in mount_parameters(scenario, design).items()})
+            mount_from_flat(mount_parameters(scenario, design, overrides))
         except ParameterError as exc:
-            raise ScenarioError(scenario.source, f"mount.{exc.name}", str(exc)) from None
+            raise ScenarioError(scenario.source, f"mount.{exc.name}", f"{exc} (case {label})") from None
 
 
-def mount_parameters(scenario: Scenario, design: str) -> dict:
-    """FMU parameters of the mount for one design of the scenario."""
+def mount_parameters(scenario: Scenario, design: str, overrides=None) -> dict:
+    """FMU parameters of the mount for one design (and variant ``overrides``) of the scenario."""
     chans = scenario.channels_of(design)
     values = geometry_flat_values(chans) if chans else design_flat_values(design)
     values.update(scenario.mount)
+    values.update(overrides or {})
     values["internal_step"] = scenario.solver["internal_step_s"]
     return values
 
 
 # ------------------------------------------------------------------ kinds
-def _run_sine_dwell(s: Scenario, fmu_dir, design, progress):
+def _run_sine_dwell(s: Scenario, fmu_dir, case, params, progress):
     from ..rig import dwell
 
     e = s.excitation
-    A = e["amplitude_m"]
-    params = mount_parameters(s, design)
     mount = mount_from_flat(params)
     rows, traces, simulated = [], [], 0.0
-    freqs = s.frequencies()
-    for i, f in enumerate(freqs):
+    points = s.dwell_points()
+    for i, (f, A) in enumerate(points):
         d = dwell(fmu_dir / FMU_FILES["mount"], f, A, parameters=params, dt=s.communication_step,
                   settle_cycles=e["settle_cycles"], measure_cycles=e["measure_cycles"],
                   n_channels=mount.n_channels,
-                  progress=lambda k, total, i=i: progress(i * total + k, len(freqs) * total))
+                  progress=lambda k, total, i=i: progress(i * total + k, len(points) * total))
         simulated += d.simulated_s
-        row = {"design": design, "frequency_hz": f, "amplitude_m": A,
+        row = {"case": case, "frequency_hz": f, "amplitude_m": A,
                "dynamic_stiffness_n_per_m": d.dynamic_stiffness_n_per_m, "loss_angle_deg": d.loss_angle_deg,
                "peak_F_n": d.peak_F_n, "rms_F_n": d.rms_F_n, "decoupler_flow_share": d.decoupler_flow_share}
         if mount.is_linear:
@@ -108,18 +110,25 @@ def _run_sine_dwell(s: Scenario, fmu_dir, design, progress):
             row["exact_dynamic_stiffness_n_per_m"] = abs(Ke)
             row["exact_loss_angle_deg"] = math.degrees(math.atan2(Ke.imag, Ke.real))
         rows.append(row)
-        traces.append(d.trace | {"frequency_hz": np.full(len(d.trace["time"]), f)})
-    keys = ["time", "frequency_hz", "x", "v", "F", "q_d"] + [f"q_channel[{k}]" for k in range(1, mount.n_channels + 1)]
+        n_tr = len(d.trace["time"])
+        traces.append(d.trace | {"frequency_hz": np.full(n_tr, f), "amplitude_m": np.full(n_tr, A)})
+    keys = ["time", "frequency_hz", "amplitude_m", "x", "v", "F", "q_d"] + [f"q_channel[{k}]" for k in range(1, mount.n_channels + 1)]
     series = {k: np.concatenate([tr[k] for tr in traces]) for k in keys}
     names = {"dynamic_stiffness": "dynamic_stiffness_n_per_m", "loss_angle": "loss_angle_deg",
              "peak_F": "peak_F_n", "rms_F": "rms_F_n", "decoupler_flow_share": "decoupler_flow_share"}
     metrics = {names[m]: [row[names[m]] for row in rows] for m in s.outputs["metrics"]}
-    metrics["frequency_hz"] = freqs
+    metrics["frequency_hz"] = [f for f, _ in points]
+    metrics["amplitude_m"] = [a for _, a in points]
     return series, metrics, rows, simulated
 
 
 def _input_series(s: Scenario, dt: float):
     e = s.excitation
+    if s.kind == "sine":
+        n = int(round(e["duration_s"] / dt))
+        t = dt * np.arange(n + 1)
+        w = 2 * math.pi * e["frequency_hz"]
+        return n, {"x": e["amplitude_m"] * np.sin(w * t), "v": e["amplitude_m"] * w * np.cos(w * t)}
     if s.kind == "step":
         n = int(round(e["duration_s"] / dt))
         t = dt * np.arange(n + 1)
@@ -151,12 +160,12 @@ def _input_series(s: Scenario, dt: float):
     return n, {"x": x, "v": v}
 
 
-def _run_mount_input(s: Scenario, fmu_dir, design, progress):
+def _run_mount_input(s: Scenario, fmu_dir, case, params, progress):
     dt = s.communication_step
     n, inputs = _input_series(s, dt)
     outputs = [v for v in s.outputs["variables"] if v not in ("x", "v")]
-    r = drive_fmu(fmu_dir / FMU_FILES["mount"], dt, n, parameters=mount_parameters(s, design), inputs=inputs,
-                  outputs=outputs or ["F"], name=f"mount[{design}]", progress=progress)
+    r = drive_fmu(fmu_dir / FMU_FILES["mount"], dt, n, parameters=params, inputs=inputs,
+                  outputs=outputs or ["F"], name=f"mount[{case}]", progress=progress)
     series = {"time": r["time"], **{k: r[k] for k in s.outputs["variables"] if k in r}}
     if "F" not in series:
         series["F"] = r["F"]
@@ -201,11 +210,11 @@ def _resolve_coupled_outputs(s: Scenario, fmu_dir):
     return resolved + [p for p in needed if p not in resolved]
 
 
-def _run_coupled(s: Scenario, fmu_dir, design, progress):
+def _run_coupled(s: Scenario, fmu_dir, case, params, progress):
     e = s.excitation
     dt = s.communication_step
     probes = _resolve_coupled_outputs(s, fmu_dir)
-    sim = coupled_cosimulation(fmu_dir, mount=mount_parameters(s, design),
+    sim = coupled_cosimulation(fmu_dir, mount=params,
                                car={**s.car, "internal_step": s.solver["internal_step_s"]}, road=s.road,
                                step_size=dt, algorithm=s.solver["master"],
                                engine=(e["engine_force_amplitude_n"], e["engine_force_frequency_hz"]))
@@ -225,8 +234,8 @@ def _run_coupled(s: Scenario, fmu_dir, design, progress):
     return {k: r[k] for k in names}, metrics, None, e["duration_s"]
 
 
-RUNNERS = {"sine_dwell": _run_sine_dwell, "step": _run_mount_input, "csv": _run_mount_input,
-           "coupled": _run_coupled}
+RUNNERS = {"sine_dwell": _run_sine_dwell, "sine": _run_mount_input, "step": _run_mount_input,
+           "csv": _run_mount_input, "coupled": _run_coupled}
 
 
 # ------------------------------------------------------------------ output
@@ -247,24 +256,27 @@ def _plots(stage: Path, s: Scenario, results: dict, rows) -> list[str]:
     files = []
     if s.kind == "sine_dwell":
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-        for design in s.designs:
-            rs = [r for r in rows if r["design"] == design]
-            f = [r["frequency_hz"] for r in rs]
-            (line,) = a1.plot(f, [r["dynamic_stiffness_n_per_m"] / 1e3 for r in rs], "o", label=f"{design} FMU")
-            a2.plot(f, [r["loss_angle_deg"] for r in rs], "o", color=line.get_color(), label=f"{design} FMU")
-            if "exact_dynamic_stiffness_n_per_m" in rs[0]:
-                from ..physics import mount_from_flat as mff
-
-                ff = np.geomspace(min(f), max(f), 300)
-                K = mff(mount_parameters(s, design)).dynamic_stiffness(ff)
-                a1.plot(ff, np.abs(K) / 1e3, "-", color=line.get_color(), label=f"{design} exact")
-                a2.plot(ff, np.degrees(np.arctan2(K.imag, K.real)), "-", color=line.get_color())
+        for case, design, overrides in s.cases():
+            rs = [r for r in rows if r["case"] == case]
+            for A in sorted({r["amplitude_m"] for r in rs}):
+                ra = [r for r in rs if r["amplitude_m"] == A]
+                if len(ra) < 2:
+                    continue
+                f = [r["frequency_hz"] for r in ra]
+                lab = case if len({r["amplitude_m"] for r in rs}) == 1 else f"{case} {A * 1e3:g} mm"
+                (line,) = a1.plot(f, [r["dynamic_stiffness_n_per_m"] / 1e3 for r in ra], "o", label=f"{lab} FMU")
+                a2.plot(f, [r["loss_angle_deg"] for r in ra], "o", color=line.get_color())
+                if "exact_dynamic_stiffness_n_per_m" in ra[0]:
+                    ff = np.geomspace(min(f), max(f), 300)
+                    K = mount_from_flat(mount_parameters(s, design, overrides)).dynamic_stiffness(ff)
+                    a1.plot(ff, np.abs(K) / 1e3, "-", color=line.get_color(), label=f"{lab} exact")
+                    a2.plot(ff, np.degrees(np.arctan2(K.imag, K.real)), "-", color=line.get_color())
         a1.set(xlabel="frequency (Hz)", ylabel="dynamic stiffness |K*| (kN/m)")
         a2.set(xlabel="frequency (Hz)", ylabel="loss angle (deg)")
         for a in (a1, a2):
             a.grid(True, alpha=0.3)
             a.legend(fontsize=8)
-        fig.suptitle(f"{s.name}: sine dwells, amplitude {s.excitation['amplitude_m'] * 1e3:g} mm")
+        fig.suptitle(f"{s.name}: sine dwells")
         fig.tight_layout()
         fig.savefig(stage / "frequency_response.png", dpi=110)
         plt.close(fig)
@@ -272,10 +284,10 @@ def _plots(stage: Path, s: Scenario, results: dict, rows) -> list[str]:
     traces = {"coupled": [("mount.F", "F (N)"), ("car.a_e", "engine acceleration (m/s^2)"),
                           ("car.x", "mount deflection x (m)")]}.get(s.kind, [("F", "F (N)"), ("x", "x (m)")])
     fig, axes = plt.subplots(len(traces), 1, figsize=(10, 2.6 * len(traces)), sharex=True)
-    for design, (series, _) in results.items():
+    for case, (series, _) in results.items():
         for ax, (key, label) in zip(axes, traces):
             if key in series:
-                ax.plot(series["time"], series[key], lw=0.8, label=design)
+                ax.plot(series["time"], series[key], lw=0.8, label=case)
                 ax.set_ylabel(label)
     for ax in axes:
         ax.grid(True, alpha=0.3)
@@ -300,17 +312,19 @@ def run_scenario(s: Scenario, out_dir, fmu_dir, *, show_progress: bool = True) -
         results, all_rows, metrics = {}, [], {}
         simulated = 0.0
         wall0 = time.perf_counter()
-        for design in s.designs:
-            bar = Progress(f"{s.name} [{design}]") if show_progress else (lambda done, total: None)
-            series, met, rows, sim_t = RUNNERS[s.kind](s, fmu_dir, design, bar)
-            results[design] = (series, met)
-            metrics[design] = met
+        cases = s.cases()
+        for case, design, overrides in cases:
+            bar = Progress(f"{s.name} [{case}]") if show_progress else (lambda done, total: None)
+            params = mount_parameters(s, design, overrides)
+            series, met, rows, sim_t = RUNNERS[s.kind](s, fmu_dir, case, params, bar)
+            results[case] = (series, met)
+            metrics[case] = met
             simulated += sim_t
             if rows:
                 all_rows.extend(rows)
-            _write_csv(stage / f"timeseries_{design}.csv", series)
+            _write_csv(stage / f"timeseries_{case}.csv", series)
         wall = time.perf_counter() - wall0
-        files = [f"timeseries_{d}.csv" for d in s.designs]
+        files = [f"timeseries_{c}.csv" for c, _, _ in cases]
         if all_rows:
             keys = list(all_rows[0])
             with open(stage / "frequency_response.csv", "w", newline="") as fh:
@@ -321,7 +335,9 @@ def run_scenario(s: Scenario, out_dir, fmu_dir, *, show_progress: bool = True) -
         if s.outputs["plots"]:
             files += _plots(stage, s, results, all_rows)
         summary = {"scenario": s.name, "source": s.source, "kind": s.kind, "description": s.description,
-                   "designs": list(s.designs), "simulated_time_s": simulated, "wall_time_s": wall,
+                   "designs": list(s.designs), "cases": [c for c, _, _ in cases],
+                   "variants": [dict(v) for v in s.variants],
+                   "simulated_time_s": simulated, "wall_time_s": wall,
                    "communication_step_s": s.communication_step,
                    "internal_step_s": s.solver["internal_step_s"], "master": s.solver["master"],
                    "metrics": metrics, "files": files + ["summary.json"]}

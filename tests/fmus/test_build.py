@@ -66,12 +66,12 @@ def test_units_and_descriptions(fmu_dir, stem):
 def test_output_units(fmu_dir):
     """The outputs carry the SI units the brief lists (N, Pa, m3/s, m3, m, m/s, m/s2): exact."""
     mount = _md(fmu_dir, "HydraulicMount")
-    want = {"F": "N", "p1": "Pa", "p2": "Pa", "q_channel[1]": "m3/s", "q_channel[4]": "m3/s",
+    want = {"F": "N", "F_rate": "N/s", "p1": "Pa", "p2": "Pa", "q_channel[1]": "m3/s", "q_channel[4]": "m3/s",
             "q_d": "m3/s", "V_d": "m3"}
     assert {n: _var(mount, n).unit for n in want} == want
     car = _md(fmu_dir, "QuarterCar")
     want = {"x_e": "m", "v_c": "m/s", "a_w": "m/s2", "x": "m", "v": "m/s", "F": "N", "h": "m",
-            "hdot": "m/s", "F_exc": "N"}
+            "hdot": "m/s", "F_exc": "N", "F_rate": "N/s"}
     assert {n: _var(car, n).unit for n in want} == want
     road = _md(fmu_dir, "RoadProfile")
     assert (_var(road, "h").unit, _var(road, "hdot").unit, _var(road, "n_min").unit) == ("m", "m/s", "1/m")
@@ -118,6 +118,7 @@ def test_mount_dependencies(fmu_dir):
     state only (dependencies=""). Exact."""
     deps = _deps(_md(fmu_dir, "HydraulicMount"))
     assert deps["F"] == (["x", "v"], ["fixed", "fixed"])
+    assert deps["F_rate"] == (["v"], ["fixed"])
     assert deps["p1"] == (["x"], ["fixed"])
     for name in ["p2", "q_d", "V_d"] + [f"q_channel[{k}]" for k in range(1, 5)]:
         assert deps[name] == ([], []), name
@@ -151,7 +152,7 @@ def test_initial_unknowns(fmu_dir):
     mount = {u.variable.name: {d.name for d in u.dependencies} for u in _md(fmu_dir, "HydraulicMount").initialUnknowns}
     assert {"x", "v"} <= mount["F"] and "v" not in mount["p2"]
     car = {u.variable.name: {d.name for d in u.dependencies} for u in _md(fmu_dir, "QuarterCar").initialUnknowns}
-    inputs = {"F", "h", "hdot", "F_exc"}
+    inputs = {"F", "F_rate", "h", "hdot", "F_exc"}
     assert not (car["x"] | car["v"]) & inputs
     assert car["a_e"] & inputs == {"F", "F_exc"}
 
@@ -186,13 +187,14 @@ def test_variable_names(fmu_dir):
 
     mount = _md(fmu_dir, "HydraulicMount")
     assert names(mount, "input") == ["x", "v"]
-    assert names(mount, "output") == ["F", "p1", "p2"] + [f"q_channel[{k}]" for k in range(1, 5)] + ["q_d", "V_d"]
+    assert names(mount, "output") == (["F", "F_rate", "p1", "p2"] + [f"q_channel[{k}]" for k in range(1, 5)]
+                                      + ["q_d", "V_d"])
     params = set(names(mount, "parameter"))
     assert set(MountParameters.SPECS) <= params
     assert {f if f.endswith("_d") else f"decoupler_{f}" for f in DecouplerParameters.SPECS} <= params
     assert {"n_channels", "resistance_law", "initial_state", "internal_step"} <= params
     car = _md(fmu_dir, "QuarterCar")
-    assert names(car, "input") == ["F", "h", "hdot", "F_exc"]
+    assert names(car, "input") == ["F", "F_rate", "h", "hdot", "F_exc"]
     assert names(car, "output") == ["x_e", "y_c", "z_w", "v_e", "v_c", "v_w", "a_e", "a_c", "a_w", "x", "v"]
     assert set(names(car, "parameter")) == set(QuarterCarParameters.SPECS) | {"internal_step"}
     road = _md(fmu_dir, "RoadProfile")

@@ -292,9 +292,10 @@ def test_quarter_car_zero_inputs_stay_at_equilibrium(fmu_dir):
 
 
 def test_quarter_car_matches_rk4_stepping(fmu_dir):
-    """With a 2 Hz F_exc sine and a 7 Hz road (zero-order hold), the FMU (linear step map composed
-    from RK4 substeps) equals RK4 substeps of QuarterCar.rhs in Python to rounding: 1e-10 relative to
-    each signal's peak (the matrix form reorders the operations; errors stay ~1e-13 over 300 steps)."""
+    """With a 2 Hz F_exc sine and a 7 Hz road (h held to first order with its rate hdot, F and F_exc
+    held; F_rate is 0), the FMU (linear step map composed from RK4 substeps) equals RK4 substeps of
+    QuarterCar.rhs in Python to rounding: 1e-10 relative to each signal's peak (the matrix form
+    reorders the operations; errors stay ~1e-13 over 300 steps)."""
     n = 300
     t = DT * np.arange(n + 1)
     sig = np.zeros(n + 1, dtype=[("time", float), ("F", float), ("h", float), ("hdot", float), ("F_exc", float)])
@@ -312,8 +313,9 @@ def test_quarter_car_matches_rk4_stepping(fmu_dir):
         u = (sig["F"][max(k - 1, 0)], sig["h"][max(k - 1, 0)], sig["hdot"][max(k - 1, 0)],
              sig["F_exc"][max(k - 1, 0)])
         if k > 0:
-            f = lambda tau, yy: car.rhs(yy, *u)  # noqa: E731
-            for _ in range(n_sub):
+            for j in range(n_sub):
+                def f(tau, yy, t0=j * hs):  # first-order hold of h: h_k + hdot_k (t0 + tau)
+                    return car.rhs(yy, u[0], u[1] + u[2] * (t0 + tau), u[2], u[3])
                 y = RK4.step(f, 0.0, y, hs)
         rows.append(list(y) + list(car.accelerations(y, *u)) + list(car.mount_input(y)))
     ref = np.array(rows)

@@ -380,3 +380,35 @@ def test_invalid_model_requests():
     with pytest.raises(ParameterError) as e:
         simulate_coupled(CAR, HydraulicMount(), np.linspace(0, 1, 11), np.zeros(10), 0.0)
     assert e.value.name == "h"
+
+
+def test_stepper_first_order_hold_matches_exact_ramp_response():
+    """QuarterCarStepper with slopes r = [F_rate, hdot, 0, 0] integrates the ramp input exactly as
+    exact_response(hold='ramp') does, up to RK4 error: 4e-4 s substeps on modes <= 80 rad/s give
+    (h w)^4/120 ~ 1e-8 relative; also the 'rest' (RK4 on rhs) and linear paths agree without gravity."""
+    from fmu_mount.physics import exact_response
+    from fmu_mount.physics.quarter_car import QuarterCar
+
+    car = QuarterCar()
+    ss = car.state_space()
+    dt = 2e-3
+    t = dt * np.arange(301)
+    F, Fr = 80 * np.sin(9 * t), 720 * np.cos(9 * t)
+    h, hd = 0.01 * np.sin(20 * t), 0.2 * np.cos(20 * t)
+    u = np.c_[F, h, hd, 0 * t]
+    r = np.c_[Fr, hd, 0 * t, 0 * t]
+    _, z = exact_response(ss, t, u, hold="ramp", slope=r)
+    st = car.stepper(4e-4)
+    y = np.zeros(6)
+    Y = [y]
+    for k in range(300):
+        y = st.advance(y, u[k], r[k], dt)
+        Y.append(y)
+    Y = np.array(Y)
+    np.testing.assert_allclose(Y[:, 0], z[:, ss.output_index("x_e")], atol=1e-7 * np.max(np.abs(Y[:, 0])))
+    from fmu_mount.physics import QuarterCarParameters
+    rest = QuarterCar(QuarterCarParameters(start="rest", g=0.0)).stepper(4e-4)
+    y2 = np.zeros(6)
+    for k in range(50):
+        y2 = rest.advance(y2, u[k], r[k], dt)
+    np.testing.assert_allclose(y2, Y[50], rtol=1e-9, atol=1e-15)

@@ -99,3 +99,37 @@ def test_file_level_errors(tmp_path):
     csvs.write_text('kind = "csv"\n[excitation]\nfile = "nope.csv"\n')
     with pytest.raises(ScenarioError, match="excitation.file"):
         load_scenario(csvs)
+
+
+def test_variants_and_dwell_points():
+    """Variants multiply the designs; amplitudes x frequencies by product (amplitude-major) or zip."""
+    data = {"kind": "sine_dwell", "designs": ["C1", "C6"],
+            "variants": [{"label": "thin", "mount": {"channel[1].area": 1.5e-5}}, {"label": "base"}],
+            "excitation": {"amplitude_m": [1e-4, 1e-3], "frequencies_hz": [5.0, 15.0]}}
+    s = parse_scenario(data, "v.toml")
+    assert [c[0] for c in s.cases()] == ["C1-thin", "C1-base", "C6-thin", "C6-base"]
+    assert s.dwell_points() == [(5.0, 1e-4), (15.0, 1e-4), (5.0, 1e-3), (15.0, 1e-3)]
+    data["excitation"]["pairing"] = "zip"
+    assert parse_scenario(data, "v.toml").dwell_points() == [(5.0, 1e-4), (15.0, 1e-3)]
+    data["excitation"]["amplitude_m"] = [1e-4]
+    with pytest.raises(ScenarioError, match="excitation.amplitude_m"):
+        parse_scenario(data, "v.toml")
+    data["excitation"]["amplitude_m"] = [1e-4, -1.0]
+    with pytest.raises(ScenarioError, match=r"excitation.amplitude_m\[1\]"):
+        parse_scenario(data, "v.toml")
+    bad = dict(data, variants=[{"label": "a"}, {"label": "a"}])
+    bad["excitation"] = {"amplitude_m": 1e-4, "frequencies_hz": [5.0]}
+    with pytest.raises(ScenarioError, match="variants"):
+        parse_scenario(bad, "v.toml")
+    bad["variants"] = [{"labl": "a"}]
+    with pytest.raises(ScenarioError, match=r"variants\[0\].labl"):
+        parse_scenario(bad, "v.toml")
+
+
+def test_sine_kind():
+    s = parse_scenario({"kind": "sine", "excitation": {"amplitude_m": 3e-4, "frequency_hz": 10.0,
+                                                        "duration_s": 0.5}}, "s.toml")
+    assert s.outputs["metrics"] == ["peak_F", "rms_F"]
+    with pytest.raises(ScenarioError, match="excitation.frequency_hz"):
+        parse_scenario({"kind": "sine", "excitation": {"amplitude_m": 3e-4, "frequency_hz": 0.0,
+                                                       "duration_s": 0.5}}, "s.toml")

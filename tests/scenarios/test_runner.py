@@ -72,7 +72,7 @@ communication_step_s = 1e-4
     code, _, err = run_cli(capsys, "run", str(s), "-o", str(tmp_path / "o"), "--fmu-dir", str(fmu_dir), "--quiet")
     assert code == 0, err
     rows = list(csv.DictReader(open(tmp_path / "o" / "frequency_response.csv")))
-    assert len(rows) == 2
+    assert len(rows) == 2 and {r["case"] for r in rows} == {"C4"}
     for r in rows:
         assert float(r["dynamic_stiffness_n_per_m"]) == pytest.approx(float(r["exact_dynamic_stiffness_n_per_m"]),
                                                                       rel=2e-3)
@@ -130,11 +130,11 @@ def test_failure_mid_run_leaves_no_partial_output(tmp_path, fmu_dir, monkeypatch
     real = runner.RUNNERS["step"]
     calls = []
 
-    def flaky(scn, fmu, design, progress):
-        calls.append(design)
-        if design == "C2":
+    def flaky(scn, fmu, case, params, progress):
+        calls.append(case)
+        if case == "C2":
             raise RuntimeError("simulated failure")
-        return real(scn, fmu, design, progress)
+        return real(scn, fmu, case, params, progress)
 
     monkeypatch.setitem(runner.RUNNERS, "step", flaky)
     out = tmp_path / "o"
@@ -154,3 +154,24 @@ def test_csv_input_scenario(tmp_path, fmu_dir, capsys):
     assert code == 0, err
     data = np.loadtxt(tmp_path / "o" / "timeseries_C1.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(data[:, 1], 1e-3 * np.sin(2 * np.pi * 20 * data[:, 0]), atol=2e-5)
+
+
+def test_variants_and_sine_kind_run(tmp_path, fmu_dir, capsys):
+    """A transient sine on two variants (rho doubled doubles the inertance): one CSV per case; the
+    variant reaches the FMU (its peak force differs)."""
+    s = write(tmp_path, """
+kind = "sine"
+variants = [{label = "base"}, {label = "heavy", mount = {rho = 2000.0}}]
+[excitation]
+amplitude_m = 3e-4
+frequency_hz = 10.0
+duration_s = 0.2
+[solver]
+communication_step_s = 1e-4
+""")
+    code, _, err = run_cli(capsys, "run", str(s), "-o", str(tmp_path / "o"), "--fmu-dir", str(fmu_dir), "--quiet")
+    assert code == 0, err
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["cases"] == ["base", "heavy"]
+    assert (tmp_path / "o" / "timeseries_heavy.csv").exists()
+    assert summary["metrics"]["base"]["peak_F"] != pytest.approx(summary["metrics"]["heavy"]["peak_F"], rel=1e-3)
