@@ -185,6 +185,35 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    from .report.reproduce import reproduce
+
+    _check_output_dir(args.output)
+    fmu_dir = ensure_fmus(args.fmu_dir)
+    import time
+
+    t0 = time.perf_counter()
+    report = reproduce(args.output, fmu_dir, quick=args.quick, workers=args.workers, scenario_dir=args.scenarios)
+    print(json.dumps({"report": str(report), "wall_time_s": round(time.perf_counter() - t0, 1)}))
+    return 0
+
+
+def cmd_ssp(args) -> int:
+    from .cosim.ssp import write_ssp
+    from .scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if scenario.kind != "coupled":
+        raise CliError(f"{args.scenario}: kind is {scenario.kind!r}; an SSP package needs kind 'coupled'")
+    fmu_dir = ensure_fmus(args.fmu_dir)
+    try:
+        path = write_ssp(scenario, args.output, fmu_dir, design=args.design)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    print(path)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fmu-mount", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -206,6 +235,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", default="build/fmus", help="folder of the FMUs (default build/fmus)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("ssp", help="write an SSP 1.0 package of a coupled scenario for other tools")
+    p.add_argument("scenario", help="scenario file of kind 'coupled'")
+    p.add_argument("-o", "--output", required=True, help="the .ssp file to write")
+    p.add_argument("--design", default=None, help="design or case label (needed when the scenario has several)")
+    p.add_argument("--fmu-dir", default="build/fmus", help="folder of the FMUs (default build/fmus)")
+    p.set_defaults(func=cmd_ssp)
+    p = sub.add_parser("reproduce", help="reproduce the paper from FMU runs: DIR/report.md with figures")
+    p.add_argument("-o", "--output", default="results", help="output folder (default results)")
+    p.add_argument("--fmu-dir", default="build/fmus", help="folder of the FMUs (default build/fmus)")
+    p.add_argument("--quick", action="store_true", help="coarse grids and short runs (for tests)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default 2)")
+    p.add_argument("--scenarios", default=None, help="folder of the paper scenarios (default scenarios/paper)")
+    p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("report", help="stiffness report of the nine designs (CSV, JSON, PNG, Markdown)")
     p.add_argument("-o", "--output", default="results", help="output folder (default results)")
     p.add_argument("--resistance-law", default="poiseuille", choices=("poiseuille", "paper"))

@@ -75,3 +75,21 @@ def test_console_script_entry_point():
     assert ok.returncode == 0 and json.loads(ok.stdout)["design"] == "C9"
     bad = subprocess.run([sys.executable, "-m", "fmu_mount.cli", "design", "C10"], capture_output=True, text=True)
     assert bad.returncode == 2 and "C10" in bad.stderr
+
+
+@pytest.mark.fmu
+def test_ssp_command(tmp_path, fmu_dir, capsys):
+    """`fmu-mount ssp` writes a package of a coupled scenario; other kinds are refused with exit 2."""
+    import zipfile
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "qc.ssp"
+    code, stdout, err = run(capsys, "ssp", str(root / "scenarios/quarter_car_class_c.toml"), "-o", str(out),
+                            "--fmu-dir", str(fmu_dir))
+    assert code == 0, err
+    names = zipfile.ZipFile(out).namelist()
+    assert "SystemStructure.ssd" in names and "resources/HydraulicMount.fmu" in names
+    code, _, err = run(capsys, "ssp", str(root / "scenarios/step_c1.toml"), "-o", str(tmp_path / "x.ssp"),
+                       "--fmu-dir", str(fmu_dir))
+    assert code == 2 and "coupled" in err and not (tmp_path / "x.ssp").exists()

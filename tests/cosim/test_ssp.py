@@ -1,35 +1,38 @@
 """SSP 1.0 export of the coupled system, read and run by fmpy.ssp and by libcosim (libcosimpy).
 
-Exchange and observation semantics, measured (see docs/ssp.md):
+Exchange and observation semantics, measured (details in docs/ssp.md):
 
-* libcosim 0.0.6's fixed-step algorithm (libcosimpy 0.0.6) initialises by
-  setting the SSD's parameter values before fmi2SetupExperiment and again in
-  initialization mode, running N = (number of FMUs) Jacobi iterations in
-  initialization mode (set the inputs, read the outputs, transfer all
-  connections), fmi2ExitInitializationMode, reading the outputs and one more
-  Jacobi transfer.  Each step is: set the pending inputs, doStep (all FMUs
-  from the same t_k), read the outputs into a cache, transfer every
-  connection from the cache.  Observers read that cache: an output with direct
-  feedthrough (mount.F, car.a_e) is reported as computed right after the step
-  with the inputs held during it, and an input (car.F) shows the value held
-  during the step, not the one just transferred.
-* fmpy.ssp.simulate_ssp: Jacobi with the same per-step order (set inputs,
-  doStep, read outputs, then transfer), but every connector starts at 0 and
-  there is no exchange at initialisation; the SSD's parameter bindings are
-  not applied (they must be passed as ``parameter_set``, and String
-  parameters cannot be set at all); row k carries t_k but the values after
-  the step to t_{k+1}; time is summed, so some stop times get one extra row.
-* Our master's Jacobi records its rows after the exchange (inputs and
-  feedthrough outputs already at t_{k+1}).  :class:`HostJacobi` below
-  prototypes the two options that reproduce the other tools row by row:
-  libcosim's (or fmpy's) initialisation, and observation right after the
-  step.
+* libcosim as bundled with libcosimpy 0.0.6 (libcosimc 0.11.2), fixed-step
+  algorithm: initialisation happens at the first step.  It sets the SSD's
+  parameter values before fmi2SetupExperiment and again in initialization
+  mode, runs N = (number of FMUs) Jacobi iterations in initialization mode
+  (set the pending inputs, read the outputs, transfer every connection),
+  then fmi2ExitInitializationMode, reads the outputs and transfers once
+  more.  Each step: set the pending inputs, doStep (every FMU from the same
+  t_k), read the outputs into a cache, transfer every connection from that
+  cache.  Observers read the cache: an output with direct feedthrough
+  (mount.F, car.a_e) is reported as computed right after the step with the
+  inputs held during it, an input (car.F) with the value held during it.
+  Pinned by test_libcosim_call_sequence.
+* fmpy.ssp.simulate_ssp (0.3.32): Jacobi with the same per-step order (set
+  inputs, doStep, read outputs, then transfer), but every connector starts
+  at 0 and nothing is exchanged at initialisation; the SSD's parameter
+  bindings are not applied (pass them as ``parameter_set``; String values
+  cannot be set at all); row k carries t_k but the values after the step to
+  t_{k+1}, with input connectors already holding the value just
+  transferred; time is summed, so some stop times get one extra row; an
+  input connector that no connection feeds is wired to the source of the
+  input before it (so the package declares none).
+* Our master's rows are taken after the exchange (inputs and feedthrough
+  outputs already at t_{k+1}).  :class:`HostJacobi` prototypes the two
+  options that reproduce the other tools row by row: their initialisation,
+  and observation right after the step.  With them both tools' results are
+  bit-identical to ours.
 """
 import math
 import os
 import subprocess
 import sys
-import textwrap
 import zipfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -39,7 +42,7 @@ import pytest
 
 from fmu_mount.cosim import coupled
 from fmu_mount.cosim.coupled import CONNECTIONS, FMU_FILES, ORDER, coupled_cosimulation
-from fmu_mount.cosim.master import Connection, CoSimulation, CosimError, FmuInstance
+from fmu_mount.cosim.master import Component, Connection, CoSimulation, FmuInstance
 from fmu_mount.cosim.ssp import ANNOTATION_TYPE, NS, OSP_ANNOTATION_TYPE, SSD_NAME, component_parameters, write_ssp
 from fmu_mount.scenarios.loader import load_scenario
 from fmu_mount.scenarios.runner import mount_parameters
@@ -157,8 +160,6 @@ class HostJacobi(CoSimulation):
 
 
 def host_jacobi(fmu_dir, params, dt, **kw):
-    from fmu_mount.cosim.master import Component
-
     comps = [Component(c, str(Path(fmu_dir) / FMU_FILES[c]), dict(params[c])) for c in ORDER]
     return HostJacobi(comps, CONNECTIONS, dt, order=ORDER, **kw)
 
@@ -198,7 +199,9 @@ def test_ssd_components_connectors_connections(ssp, fmu_dir):
         name = comp.get("name")
         assert comp.get("source") == f"resources/{FMU_FILES[name]}"
         md = _model_variables(fmu_dir, name)
-        expected = [(v.name, v.causality, v.type) for v in md.values() if v.causality in ("input", "output")]
+        fed = {c.dst_var for c in CONNECTIONS if c.dst == name}
+        expected = [(v.name, v.causality, v.type) for v in md.values()
+                    if v.causality == "output" or (v.causality == "input" and v.name in fed)]
         got = []
         for c in comp.findall("ssd:Connectors/ssd:Connector", NS):
             (type_el,) = list(c)
@@ -309,6 +312,21 @@ def test_other_refusals(tmp_path, fmu_dir, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir() if p.suffix != ".toml") == ["b.ssp", "no_fmus"]
 
 
+def test_variants_one_case_per_package(tmp_path, fmu_dir):
+    text = _scenario_text(1.5).replace('designs = ["C1"]', 'designs = ["C1"]\nvariants = [{ label = "base" }, '
+                                       '{ label = "soft", mount = { K_r = 200000.0 } }]')
+    s = _load(tmp_path, text, "variants.toml")
+    for bad in (None, "C1", "stiff"):  # two cases; C1 has both; no such label
+        with pytest.raises(ValueError, match="soft"):
+            write_ssp(s, tmp_path / "v.ssp", fmu_dir, design=bad)
+    root, _ = _ssd_root(write_ssp(s, tmp_path / "v.ssp", fmu_dir, design="soft"))
+    (k_r,) = root.findall(".//ssd:Component[@name='mount']//ssv:Parameter[@name='K_r']/ssv:Real", NS)
+    assert float(k_r.get("value")) == 200000.0
+    assert root.find(".//fm:Experiment", NS).get("case") == "soft"
+    root, _ = _ssd_root(write_ssp(s, tmp_path / "b.ssp", fmu_dir, design="base"))
+    assert not root.findall(".//ssd:Component[@name='mount']//ssv:Parameter[@name='K_r']", NS)
+
+
 def test_rewrite_replaces_and_is_deterministic(scenario, fmu_dir, tmp_path):
     p = tmp_path / "x.ssp"
     p.write_bytes(b"old")
@@ -376,6 +394,38 @@ def test_fmpy_reads_and_runs_the_package_like_our_jacobi_without_initialisation(
     sim.init_passes = 0
     r = sim.run(DURATION, [("car", "x"), ("car", "F")])
     assert_rows_equal({"x": r["car.x"][1:], "F": r["car.F"][1:]}, {"x": fm["car.x"], "F": fm["mount.F"]}, ["x", "F"])
+
+
+def test_fmpy_wires_an_unfed_input_connector_to_the_previous_source(ssp, tmp_path):
+    """Why the package declares no connector for an input nothing feeds (the car's F_exc).
+
+    fmpy 0.3.32's get_connections looks up the source of every input connector
+    and, when none is found, reuses the source found for the input before it
+    (a leaked loop variable): simulate_ssp would then drive F_exc with the
+    road's hdot.  Measured on a copy of the package with that connector added.
+    """
+    from fmpy.ssp.ssd import get_connections, read_ssd
+
+    with zipfile.ZipFile(ssp) as zf:
+        members = {n: zf.read(n) for n in zf.namelist()}
+    text = members[SSD_NAME].decode()
+    car = text.index('<ssd:Component name="car"')
+    last_input = text.rindex('kind="input">', car, text.index("</ssd:Connectors>", car))
+    at = text.index("</ssd:Connector>", last_input) + len("</ssd:Connector>")
+    members[SSD_NAME] = (text[:at] + '<ssd:Connector name="F_exc" kind="input"><ssc:Real/></ssd:Connector>'
+                         + text[at:]).encode()
+    copy = tmp_path / "with_F_exc.ssp"
+    with zipfile.ZipFile(copy, "w") as zf:
+        for n, data in members.items():
+            zf.writestr(n, data)
+    ssd = read_ssd(str(copy))
+    pairs = {(a.parent.name + "." + a.name, b.parent.name + "." + b.name) for a, b in get_connections(ssd.system)}
+    root, _ = _ssd_root(ssp)
+    car_inputs = [c.get("name") for c in root.findall(
+        "ssd:System/ssd:Elements/ssd:Component[@name='car']/ssd:Connectors/ssd:Connector[@kind='input']", NS)]
+    (previous,) = [c for c in CONNECTIONS if c.dst == "car" and c.dst_var == car_inputs[-1]]
+    src = sorted(a for a, b in pairs if b == "car.F_exc")
+    assert src == [f"{previous.src}.{previous.src_var}"], (src, "fmpy changed: revisit the connectors in ssp.py")
 
 
 # ------------------------------------------------------------------ libcosim
@@ -461,28 +511,40 @@ def _rel_rms(a, b):
 def test_gauss_seidel_differs_from_libcosim_jacobi_at_first_order(ssp, fmu_dir, params, libcosim_1ms):
     """Our Gauss-Seidel against libcosim's Jacobi at dt = 1 ms and 0.5 ms, on the common 1 ms grid.
 
-    Both are first-order in dt with different error constants (Jacobi holds
-    the force of the previous step, Gauss-Seidel feeds the vehicle's new motion
-    to the mount and the force back), so their difference is (c_J - c_GS) dt +
-    O(dt^2) and halves with the step.  The slope log2(D(dt)/D(dt/2)) is
-    asserted within 0.7..1.5: 1 up to the O(dt^2) term, which at 1 ms is a few
-    tens of percent for the upper road band (omega dt ~ 0.36 at 57 Hz), not
-    0 (that would be equal constants) nor 2 (a second-order difference).
+    Both converge to the same solution, each at first order, so their
+    difference is D(dt) = a dt + b dt^2 with a = c_J - c_GS.  Halving the step
+    gives the slope log2(D(dt)/D(dt/2)) = log2(4 / (1 + f)), f = a dt / D(dt)
+    the first-order share at dt: 1 if the first-order term dominates, 2 if the
+    two algorithms agreed at first order.  Measured (class C road, 2 s, C1,
+    with the force-rate coupling): D(car.x) = 1.06 %, 0.324 %, 0.111 % of its
+    RMS at 1, 0.5, 0.25 ms, slopes 1.71 and 1.55: a = 0.24 %/ms and
+    b = 0.82 %/ms^2 (f = 23 % at 1 ms), which predict the 0.25 ms value to 1 %.
+    So at these steps the Jacobi-GS difference of the states is mostly the
+    O(dt^2) term (the rate couplings hold F and h to first order in both; what
+    remains at first order is Jacobi's one-step-old feedthrough force), and
+    the slope is not within 0.7..1.5.  Asserted for the states and the
+    transferred force: 0.7 <= slope <= 1.86, i.e. the difference vanishes at
+    least at first order and its first-order share is >= 10 % (the masters do
+    differ at first order).  car.a_e (direct feedthrough from F) differs at
+    plain first order (slope 0.93): libcosim reports it with the force held
+    during the step, ours after the exchange, an offset (F_k+1 - F_k)/M_e of
+    order dt; asserted within 0.7..1.5.
     """
+    keys = ("car.x", "mount.F", "car.a_e")
+    probes = [tuple(k.split(".")) for k in keys]
     diffs = {}
-    for dt, lc in ((1e-3, libcosim_1ms), (5e-4, None)):
+    for dt in (1e-3, 5e-4):
         every = int(round(1e-3 / dt))
-        if lc is None:
-            lc = _libcosim_run(ssp, dt, [("car", "x"), ("mount", "F")])
+        lc = libcosim_1ms if dt == 1e-3 else _libcosim_run(ssp, dt, probes)
         gs = coupled_cosimulation(fmu_dir, **{k: params[k] for k in ORDER}, step_size=dt,
-                                  algorithm="gauss-seidel").run(DURATION, [("car", "x"), ("mount", "F")])
+                                  algorithm="gauss-seidel").run(DURATION, probes)
         # libcosim rows are t_1..t_n, ours t_0..t_n: compare at t = 1, 2, ... ms
-        diffs[dt] = [_rel_rms(lc[key][every - 1::every], gs[key][every::every]) for key in ("car.x", "mount.F")]
-    for j, key in enumerate(("car.x", "mount.F")):
-        d1, d2 = diffs[1e-3][j], diffs[5e-4][j]
-        slope = math.log2(d1 / d2)
-        assert 0.7 <= slope <= 1.5, (key, diffs, slope)
-        assert d1 < 0.05, (key, d1)  # the two masters agree to a few percent at 1 ms
+        diffs[dt] = {k: _rel_rms(lc[k][every - 1::every], gs[k][every::every]) for k in keys}
+    slopes = {k: math.log2(diffs[1e-3][k] / diffs[5e-4][k]) for k in keys}
+    for k in ("car.x", "mount.F"):
+        assert 0.7 <= slopes[k] <= 1.86, (k, diffs, slopes)
+        assert diffs[1e-3][k] < 0.05, (k, diffs)  # the two masters agree to a few percent at 1 ms
+    assert 0.7 <= slopes["car.a_e"] <= 1.5, (diffs, slopes)
 
 
 # ------------------------------------------------------------------ libcosim's call sequence
@@ -554,8 +616,10 @@ PROBE_RUN = """
 import os, sys
 from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
 log_output_level(CosimLogLevel.WARNING)
 ex = CosimExecution.from_ssp_file(sys.argv[1])  # step size from the OSP annotation
+ex.add_observer(CosimObserver.create_last_value())  # as in the tests above: every variable is read after a step
 def mark(text):
     with open(os.environ["SSP_TRACE_FILE"], "a") as fh:
         fh.write("-- " + text + "\\n")
