@@ -14,7 +14,7 @@ $(BIN)/.installed: pyproject.toml
 # Main job: build the FMUs, then run the paper's scenarios into $(OUT)/.
 results: $(BIN)/.installed
 	$(BIN)/python build_fmus.py --out build/fmus
-	$(BIN)/fmu-mount report -o $(OUT)
+	$(BIN)/fmu-mount reproduce -o $(OUT) --fmu-dir build/fmus
 
 # Test suite (pytest), the command .ci/run executes.
 test: $(BIN)/.installed

@@ -96,6 +96,7 @@ EXCITATION = {
         "points": (INT, 10, _at_least(1)),
         "spacing": (STR, "log", _one_of("log", "linear")),
         "settle_cycles": (INT, 10, _at_least(0)),
+        "settle_min_s": (NUMBER, 0.0, _non_negative),
         "measure_cycles": (INT, 5, _at_least(1)),
     },
     "sine": {

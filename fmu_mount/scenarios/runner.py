@@ -99,6 +99,7 @@ def _run_sine_dwell(s: Scenario, fmu_dir, case, params, progress):
     for i, (f, A) in enumerate(points):
         d = dwell(fmu_dir / FMU_FILES["mount"], f, A, parameters=params, dt=s.communication_step,
                   settle_cycles=e["settle_cycles"], measure_cycles=e["measure_cycles"],
+                  min_settle_s=e["settle_min_s"],
                   n_channels=mount.n_channels,
                   progress=lambda k, total, i=i: progress(i * total + k, len(points) * total))
         simulated += d.simulated_s
@@ -239,6 +240,13 @@ RUNNERS = {"sine_dwell": _run_sine_dwell, "sine": _run_mount_input, "step": _run
 
 
 # ------------------------------------------------------------------ output
+def case_file_stem(case: str) -> str:
+    """A file-name-safe form of a case label (``I_eq x0.5`` -> ``I_eq_x0.5``)."""
+    import re
+
+    return re.sub(r"[^A-Za-z0-9._=-]+", "_", case)
+
+
 def _write_csv(path: Path, series: dict) -> None:
     names = list(series)
     data = np.column_stack([np.asarray(series[k], dtype=float) for k in names])
@@ -275,7 +283,8 @@ def _plots(stage: Path, s: Scenario, results: dict, rows) -> list[str]:
         a2.set(xlabel="frequency (Hz)", ylabel="loss angle (deg)")
         for a in (a1, a2):
             a.grid(True, alpha=0.3)
-            a.legend(fontsize=8)
+        if a1.get_legend_handles_labels()[0]:
+            a1.legend(fontsize=8)
         fig.suptitle(f"{s.name}: sine dwells")
         fig.tight_layout()
         fig.savefig(stage / "frequency_response.png", dpi=110)
@@ -291,7 +300,8 @@ def _plots(stage: Path, s: Scenario, results: dict, rows) -> list[str]:
                 ax.set_ylabel(label)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(s.name)
     fig.tight_layout()
@@ -322,13 +332,13 @@ def run_scenario(s: Scenario, out_dir, fmu_dir, *, show_progress: bool = True) -
             simulated += sim_t
             if rows:
                 all_rows.extend(rows)
-            _write_csv(stage / f"timeseries_{case}.csv", series)
+            _write_csv(stage / f"timeseries_{case_file_stem(case)}.csv", series)
         wall = time.perf_counter() - wall0
-        files = [f"timeseries_{c}.csv" for c, _, _ in cases]
+        files = [f"timeseries_{case_file_stem(c)}.csv" for c, _, _ in cases]
         if all_rows:
-            keys = list(all_rows[0])
+            keys = list(dict.fromkeys(k for row in all_rows for k in row))
             with open(stage / "frequency_response.csv", "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=keys)
+                w = csv.DictWriter(fh, fieldnames=keys, restval="nan")
                 w.writeheader()
                 w.writerows(all_rows)
             files.append("frequency_response.csv")
