@@ -52,8 +52,12 @@ def engine_force(amplitude_n: float = 0.0, frequency_hz: float = 0.0):
 
 
 def coupled_cosimulation(fmu_dir, *, mount=None, car=None, road=None, step_size: float = 1e-3,
-                         algorithm: str = "gauss-seidel", engine=(0.0, 0.0), mount_fmu=None) -> CoSimulation:
-    """A CoSimulation of the three FMUs in ``fmu_dir`` with the given parameter dicts."""
+                         algorithm: str = "gauss-seidel", engine=(0.0, 0.0), mount_fmu=None,
+                         **master_options) -> CoSimulation:
+    """A CoSimulation of the three FMUs in ``fmu_dir`` with the given parameter dicts.
+
+    ``master_options`` go to :class:`CoSimulation` (``init_passes``, ``post_init_passes``,
+    ``init_transfer``)."""
     fmu_dir = Path(fmu_dir)
     paths = {k: fmu_dir / v for k, v in FMU_FILES.items()}
     if mount_fmu is not None:
@@ -63,7 +67,7 @@ def coupled_cosimulation(fmu_dir, *, mount=None, car=None, road=None, step_size:
              Component("mount", str(paths["mount"]), dict(mount or {}))]
     external = {("car", "F_exc"): engine_force(*engine)} if any(engine) else {}
     return CoSimulation(comps, CONNECTIONS, step_size, algorithm=algorithm, order=ORDER,
-                        rate_pairs={("mount", "x"): "v"}, external=external)
+                        rate_pairs={("mount", "x"): "v"}, external=external, **master_options)
 
 
 def monolithic_reference(duration: float, dt: float, *, mount=None, car=None, road=None,

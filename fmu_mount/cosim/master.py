@@ -17,12 +17,21 @@ Algorithms (communication step ``dt``, time ``t_k = t0 + k dt``, never summed):
   ``t_{k+1}``: that is the "force fed back" of the vehicle-mount-force order.
 
 Initialisation: parameters are set in initialization mode, then the
-connections are transferred in order, repeated ``init_passes`` times (a
-consistent start: the vehicle's displacement reaches the mount and the
-mount's force reaches the vehicle before the first step).
+connections are transferred ``init_passes`` times, the FMUs leave
+initialization mode, and the connections are transferred
+``post_init_passes`` times (default: ``init_passes``): a consistent start,
+the vehicle's displacement reaches the mount and the mount's force reaches
+the vehicle before the first step.  ``init_transfer`` says how: "in-order"
+(sources in ``order``, so feedthrough outputs see their new inputs) or
+"jacobi" (all outputs read, then all inputs set).  OSP libcosim is
+``init_passes = number of FMUs, post_init_passes = 1, init_transfer =
+"jacobi"``; fmpy.ssp is ``init_passes = post_init_passes = 0``.
 
-Every output row carries the time it belongs to: row k holds the values at
-``t_k`` after the exchange at ``t_k``.
+Every output row carries the time it belongs to: with ``observe =
+"after-exchange"`` (default) row k holds the values at ``t_k`` after the
+exchange at ``t_k`` (row 0 is the initial state); with ``"after-step"`` row k
+(k >= 1) holds the values read right after the FMUs stepped to ``t_k``, before
+the exchange, as libcosim's observers and fmpy.ssp's rows report them.
 """
 from __future__ import annotations
 
@@ -132,7 +141,7 @@ class CoSimulation:
 
     def __init__(self, components, connections, step_size: float, *, algorithm: str = "gauss-seidel",
                  order=None, rate_pairs=None, init_passes: int = 2, start_time: float = 0.0,
-                 external=None):
+                 external=None, post_init_passes: int | None = None, init_transfer: str = "in-order"):
         if algorithm not in ("jacobi", "gauss-seidel"):
             raise CosimError(f"algorithm {algorithm!r}: allowed 'jacobi' or 'gauss-seidel'")
         if not (step_size > 0 and math.isfinite(step_size)):
@@ -150,7 +159,11 @@ class CoSimulation:
         self.dt = float(step_size)
         self.algorithm = algorithm
         self.rate_pairs = dict(rate_pairs or {})  # (dst, x_var) -> v_var
-        self.init_passes = init_passes
+        if init_transfer not in ("in-order", "jacobi"):
+            raise CosimError(f"init_transfer {init_transfer!r}: allowed 'in-order' or 'jacobi'")
+        self.init_passes = int(init_passes)
+        self.post_init_passes = self.init_passes if post_init_passes is None else int(post_init_passes)
+        self.init_transfer = init_transfer
         self.t0 = float(start_time)
         # external inputs: (component, variable) -> f(t), set at every communication point
         self.external = dict(external or {})
@@ -180,16 +193,18 @@ class CoSimulation:
                            for c in self.connections]
             self._ext = [(self.instances[c], self.instances[c].vr(v), f) for (c, v), f in self.external.items()]
             self._set_external(self.t0)
+            transfer = (self._transfer_in_order if self.init_transfer == "in-order"
+                        else lambda: self._transfer(self._links))
             for _ in range(self.init_passes):
-                self._transfer_in_order()
+                transfer()
             for name in self.order:
                 inst = self.instances[name]
                 try:
                     inst.fmu.exitInitializationMode()
                 except Exception as exc:
                     raise CosimError(f"{name}: exitInitializationMode failed: {exc}") from exc
-            for _ in range(self.init_passes):
-                self._transfer_in_order()
+            for _ in range(self.post_init_passes):
+                transfer()
         except BaseException:
             self.close()
             raise
@@ -224,13 +239,16 @@ class CoSimulation:
         except Exception as exc:
             raise CosimError(f"{name}: doStep at t = {t!r} s failed: {exc}") from exc
 
-    def step(self, k: int) -> None:
-        """Advance from t_k to t_{k+1}."""
+    def step(self, k: int, observe=None) -> None:
+        """Advance from t_k to t_{k+1}; ``observe()`` (if given) is called after the FMUs stepped and
+        before the exchange at t_{k+1}."""
         t = self.t0 + k * self.dt
         t_next = self.t0 + (k + 1) * self.dt
         if self.algorithm == "jacobi":
             for name in self.order:
                 self._step(name, t)
+            if observe is not None:
+                observe()
             self._set_external(t_next)
             self._transfer(self._links)
             return
@@ -251,16 +269,22 @@ class CoSimulation:
                     # the rate's own connection (if any) must not overwrite the slope for this step
                     inst.fmu.setReal([inst.vr(var)], [slope])
             self._step(name, t)
+        if observe is not None:
+            observe()
         self._set_external(t_next)
         self._transfer_in_order()
 
     # ------------------------------------------------------------------ run
-    def run(self, stop_time: float, outputs, *, output_every: int = 1, progress=None) -> dict:
+    def run(self, stop_time: float, outputs, *, output_every: int = 1, progress=None,
+            observe: str = "after-exchange") -> dict:
         """Simulate to ``stop_time`` and return {"time": array, "<comp>.<var>": array, ...}.
 
         ``outputs`` is a list of (component, variable) pairs; rows every
-        ``output_every`` communication steps, starting at t0.
+        ``output_every`` communication steps, starting at t0 ("after-exchange")
+        or at t0 + output_every dt ("after-step"; see module docstring).
         """
+        if observe not in ("after-exchange", "after-step"):
+            raise CosimError(f"observe {observe!r}: allowed 'after-exchange' or 'after-step'")
         n_steps = int(round((stop_time - self.t0) / self.dt))
         if n_steps < 1 or abs(self.t0 + n_steps * self.dt - stop_time) > 1e-9 * max(1.0, abs(stop_time)):
             raise CosimError(f"stop_time = {stop_time!r} s is not a whole number of steps of {self.dt!r} s "
@@ -276,10 +300,17 @@ class CoSimulation:
             data[0] = [inst.fmu.getReal([vr])[0] for inst, vr in probes]
             wall0 = time.perf_counter()
             row = 1
+            after_step = observe == "after-step"
             for k in range(n_steps):
-                self.step(k)
-                if (k + 1) % output_every == 0:
+                record = (k + 1) % output_every == 0
+
+                def read(row=row):
                     data[row] = [inst.fmu.getReal([vr])[0] for inst, vr in probes]
+
+                self.step(k, read if (record and after_step) else None)
+                if record:
+                    if not after_step:
+                        read()
                     row += 1
                 if progress is not None:
                     progress(k + 1, n_steps)
@@ -287,10 +318,12 @@ class CoSimulation:
         finally:
             if owns:
                 self.close()
-        out = {"time": times[:row]}
-        for (c, v), col in zip(outputs, data[:row].T):
+        first = 1 if after_step else 0
+        data, times = data[first:row], times[first:row]
+        out = {"time": times}
+        for (c, v), col in zip(outputs, data.T):
             out[f"{c}.{v}"] = col
-        if not np.all(np.isfinite(data[:row])):
-            bad = [f"{c}.{v}" for (c, v), col in zip(outputs, data[:row].T) if not np.all(np.isfinite(col))]
+        if not np.all(np.isfinite(data)):
+            bad = [f"{c}.{v}" for (c, v), col in zip(outputs, data.T) if not np.all(np.isfinite(col))]
             raise CosimError("non-finite values in " + ", ".join(bad))
         return out

@@ -24,7 +24,7 @@ Exchange and observation semantics, measured (details in docs/ssp.md):
   input connector that no connection feeds is wired to the source of the
   input before it (so the package declares none).
 * Our master's rows are taken after the exchange (inputs and feedthrough
-  outputs already at t_{k+1}).  :class:`HostJacobi` prototypes the two
+  outputs already at t_{k+1}).  ``host_jacobi`` configures the two
   options that reproduce the other tools row by row: their initialisation,
   and observation right after the step.  With them both tools' results are
   bit-identical to ours.
@@ -42,7 +42,7 @@ import pytest
 
 from fmu_mount.cosim import coupled
 from fmu_mount.cosim.coupled import CONNECTIONS, FMU_FILES, ORDER, coupled_cosimulation
-from fmu_mount.cosim.master import Component, Connection, CoSimulation, FmuInstance
+from fmu_mount.cosim.master import Component, Connection, CoSimulation
 from fmu_mount.cosim.ssp import ANNOTATION_TYPE, NS, OSP_ANNOTATION_TYPE, SSD_NAME, component_parameters, write_ssp
 from fmu_mount.scenarios.loader import load_scenario
 from fmu_mount.scenarios.runner import mount_parameters
@@ -100,68 +100,13 @@ def _q(prefix, tag):
 
 
 # ------------------------------------------------------------------ the master the other tools run
-class HostJacobi(CoSimulation):
-    """Jacobi master with another tool's initialisation and observation (prototype for master.py).
-
-    ``init_iterations`` Jacobi passes in initialization mode (libcosim: one
-    per FMU; fmpy.ssp: none) and, if ``transfer_after_init``, one Jacobi pass
-    after fmi2ExitInitializationMode (libcosim: yes; fmpy.ssp: no).
-    :meth:`observe` records every row right after the FMUs' steps and before
-    the exchange, as libcosim's observers and fmpy.ssp's rows do.
-    """
-
-    def __init__(self, components, connections, step_size, *, init_iterations, transfer_after_init, **kw):
-        super().__init__(components, connections, step_size, algorithm="jacobi", **kw)
-        self.init_iterations = init_iterations
-        self.transfer_after_init = transfer_after_init
-
-    def setup(self, stop_time=None):
-        try:
-            for comp in self.components:
-                self.instances[comp.name] = FmuInstance(comp.name, comp.fmu)
-            for comp in self.components:
-                inst = self.instances[comp.name]
-                inst.fmu.setupExperiment(startTime=self.t0, stopTime=stop_time)
-                inst.fmu.enterInitializationMode()
-                for k, v in comp.parameters.items():
-                    inst.set(k, v)
-            self._links = [(self.instances[c.src], self.instances[c.src].vr(c.src_var),
-                            self.instances[c.dst], self.instances[c.dst].vr(c.dst_var), c)
-                           for c in self.connections]
-            self._ext = []
-            for _ in range(self.init_iterations):
-                self._transfer(self._links)  # all outputs read, then all inputs set
-            for name in self.order:
-                self.instances[name].fmu.exitInitializationMode()
-            if self.transfer_after_init:
-                self._transfer(self._links)
-        except BaseException:
-            self.close()
-            raise
-
-    def observe(self, stop_time, outputs) -> dict:
-        """{"time": t_1..t_n, "<comp>.<var>": values read after the step to t_k, before the exchange}."""
-        n = int(round((stop_time - self.t0) / self.dt))
-        self.setup(stop_time)
-        try:
-            probes = [(self.instances[c], self.instances[c].vr(v)) for c, v in outputs]
-            data = np.empty((n, len(probes)))
-            for k in range(n):
-                t = self.t0 + k * self.dt
-                for name in self.order:
-                    self._step(name, t)
-                data[k] = [inst.fmu.getReal([vr])[0] for inst, vr in probes]
-                self._transfer(self._links)
-        finally:
-            self.close()
-        out = {"time": self.t0 + self.dt * np.arange(1, n + 1)}
-        out.update({f"{c}.{v}": data[:, j] for j, (c, v) in enumerate(outputs)})
-        return out
-
-
-def host_jacobi(fmu_dir, params, dt, **kw):
+def host_jacobi(fmu_dir, params, dt, *, init_iterations, transfer_after_init):
+    """Our Jacobi master configured with another tool's initialisation (libcosim: one Jacobi pass per
+    FMU in initialization mode and one after it; fmpy.ssp: none); rows are then read with
+    ``observe="after-step"``, as those tools' observers report them."""
     comps = [Component(c, str(Path(fmu_dir) / FMU_FILES[c]), dict(params[c])) for c in ORDER]
-    return HostJacobi(comps, CONNECTIONS, dt, order=ORDER, **kw)
+    return CoSimulation(comps, CONNECTIONS, dt, algorithm="jacobi", order=ORDER, init_passes=init_iterations,
+                        post_init_passes=1 if transfer_after_init else 0, init_transfer="jacobi")
 
 
 def assert_rows_equal(a: dict, b: dict, keys, rtol=1e-12):
@@ -382,7 +327,7 @@ def test_fmpy_reads_and_runs_the_package_like_our_jacobi_without_initialisation(
     res = res[:n]
     np.testing.assert_allclose(res["time"], dt * np.arange(n), atol=1e-9)  # (3): labels t_k
     fm = {f"{c}.{v}": res[f"{c}.{v}"] for c, v in PROBES}
-    ours = host_jacobi(fmu_dir, params, dt, init_iterations=0, transfer_after_init=False).observe(DURATION, PROBES)
+    ours = host_jacobi(fmu_dir, params, dt, init_iterations=0, transfer_after_init=False).run(DURATION, PROBES, observe="after-step")
     outputs = [f"{c}.{v}" for c, v in PROBES if c != "car" or v not in ("F", "h", "hdot")]
     assert_rows_equal(fm, ours, outputs)
     # (5) an input connector's row holds the value after the exchange (for the next step): the
@@ -390,8 +335,8 @@ def test_fmpy_reads_and_runs_the_package_like_our_jacobi_without_initialisation(
     assert_rows_equal({"car.F": fm["car.F"]}, {"car.F": ours["mount.F"]}, ["car.F"])
     # the same run through master.py as it is: init_passes=0 gives the same states (car.x has no
     # feedthrough); only the observation point of inputs/feedthrough outputs differs
-    sim = coupled_cosimulation(fmu_dir, **{k: params[k] for k in ORDER}, step_size=dt, algorithm="jacobi")
-    sim.init_passes = 0
+    sim = coupled_cosimulation(fmu_dir, **{k: params[k] for k in ORDER}, step_size=dt, algorithm="jacobi",
+                               init_passes=0, post_init_passes=0)
     r = sim.run(DURATION, [("car", "x"), ("car", "F")])
     assert_rows_equal({"x": r["car.x"][1:], "F": r["car.F"][1:]}, {"x": fm["car.x"], "F": fm["mount.F"]}, ["x", "F"])
 
@@ -488,7 +433,7 @@ def test_libcosim_equals_our_jacobi_with_its_initialisation(ssp, fmu_dir, params
     seconds, the FMUs step on their own k*dt grid, so no time rounding enters)."""
     keys = [f"{c}.{v}" for c, v in PROBES]
     ours = host_jacobi(fmu_dir, params, 1e-3, init_iterations=len(ORDER), transfer_after_init=True)
-    assert_rows_equal(libcosim_1ms, ours.observe(DURATION, PROBES), keys)
+    assert_rows_equal(libcosim_1ms, ours.run(DURATION, PROBES, observe="after-step"), keys)
     # master.py as it is (init_passes=2 in-order passes before and after exitInitializationMode,
     # rows after the exchange): the same trajectory, because these FMUs' outputs do not change at
     # exitInitializationMode and the in-order passes reach the Jacobi iterations' fixed point.
@@ -500,7 +445,7 @@ def test_libcosim_equals_our_jacobi_with_its_initialisation(ssp, fmu_dir, params
                       {"x": libcosim_1ms["car.x"], "v": libcosim_1ms["car.v"], "F_held": libcosim_1ms["car.F"],
                        "F": libcosim_1ms["mount.F"]}, ["x", "v", "F_held", "F"])
     # fmpy's initialisation (none) is measurably different: the car's first step sees h = 0
-    none = host_jacobi(fmu_dir, params, 1e-3, init_iterations=0, transfer_after_init=False).observe(0.2, PROBES)
+    none = host_jacobi(fmu_dir, params, 1e-3, init_iterations=0, transfer_after_init=False).run(0.2, PROBES, observe="after-step")
     assert np.max(np.abs(none["car.x"] - libcosim_1ms["car.x"][:200])) > 1e-3 * np.max(np.abs(libcosim_1ms["car.x"]))
 
 
@@ -633,7 +578,7 @@ for k in (1, 2):
 def test_libcosim_call_sequence(tmp_path):
     """What libcosim does, traced with a probe FMU (two instances a, b; a.y -> b.u; y = p + u + 10 n).
 
-    Pinned here because docs/ssp.md and HostJacobi rely on it.  The run is in a
+    Pinned here because docs/ssp.md and host_jacobi rely on it.  The run is in a
     subprocess (pythonfmu module cache; libcosim without a step size and
     without the OSP annotation segfaults, measured).  Order within a phase
     follows libcosim's unordered map of simulators, so each phase is compared
