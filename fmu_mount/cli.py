@@ -158,7 +158,7 @@ def _check_output_dir(path) -> None:
 FMU_NAMES = ("HydraulicMount.fmu", "QuarterCar.fmu", "RoadProfile.fmu")
 
 
-def ensure_fmus(fmu_dir) -> "Path":
+def ensure_fmus(fmu_dir):
     """Build the FMUs into ``fmu_dir`` if any is missing."""
     from pathlib import Path
 

@@ -45,6 +45,7 @@ import numpy as np
 
 from ._checks import ParameterError, check_real, check_vector
 from .linear import LinearSystem
+from .parameters import chamber_stiffness
 
 __all__ = ["EquivalentModel"]
 
@@ -81,11 +82,11 @@ class EquivalentModel:
     # --------------------------------------------------------------- values
     @property
     def k1(self) -> float:
-        return self.A_p ** 2 / self.C_u
+        return chamber_stiffness(self.A_p, self.C_u)
 
     @property
     def k2(self) -> float:
-        return 0.0 if math.isinf(self.C_L) else self.A_p ** 2 / self.C_L
+        return chamber_stiffness(self.A_p, self.C_L)
 
     @property
     def m_eq(self) -> float:

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._checks import ParameterError, check_choice, check_real, check_vector
+from ._checks import ParameterError, check_real, check_vector
 from .channels import Channel, design_channels
 from .integrators import RK4, Integrator, linear_step_matrices, substeps
 from .linear import LinearSystem

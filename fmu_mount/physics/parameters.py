@@ -17,7 +17,7 @@ from dataclasses import dataclass, fields, replace
 from ._checks import check_choice, check_int, check_real
 
 __all__ = ["Spec", "MountParameters", "DecouplerParameters", "QuarterCarParameters",
-           "CHANNEL_DEFAULTS", "DECOUPLER_MODES", "RESISTANCE_LAWS_NAMES", "UNITS", "spec_of"]
+           "CHANNEL_DEFAULTS", "DECOUPLER_MODES", "chamber_stiffness", "RESISTANCE_LAWS_NAMES", "UNITS", "spec_of"]
 
 
 @dataclass(frozen=True)
@@ -88,6 +88,11 @@ CHANNEL_DEFAULTS = {
 }
 
 
+def chamber_stiffness(A_p: float, C: float) -> float:
+    """Stiffness A_p^2/C (N/m) of a chamber of compliance C seen through the piston; 0 for C = inf."""
+    return 0.0 if math.isinf(C) else A_p ** 2 / C
+
+
 class _Validated:
     """Base of the parameter dataclasses: validates every field against its Spec.
 
@@ -145,12 +150,12 @@ class MountParameters(_Validated):
     @property
     def k1(self) -> float:
         """Upper-chamber stiffness A_p^2/C_u (N/m)."""
-        return self.A_p ** 2 / self.C_u
+        return chamber_stiffness(self.A_p, self.C_u)
 
     @property
     def k2(self) -> float:
         """Lower-chamber stiffness A_p^2/C_L (N/m); 0 for an infinitely compliant chamber."""
-        return 0.0 if math.isinf(self.C_L) else self.A_p ** 2 / self.C_L
+        return chamber_stiffness(self.A_p, self.C_L)
 
     @property
     def static_stiffness(self) -> float:

@@ -401,7 +401,7 @@ def _claims(runs):
 def _write_report(runs: Runs, out: Path, wall_s: float, workers: int) -> Path:
     figs = out / "figures"
     figs.mkdir(exist_ok=True)
-    lines = [f"# Reproduction of Lin (2023) from FMU runs", ""]
+    lines = ["# Reproduction of Lin (2023) from FMU runs", ""]
     if runs.quick:
         lines += ["**Quick mode** (`--quick`): coarse grids and short runs for testing; the numbers below are "
                   "NOT the reference reproduction. Run `fmu-mount reproduce` for those.", ""]

@@ -9,7 +9,6 @@ import pytest
 
 from fmu_mount.cli import main
 from fmu_mount.physics import HydraulicMount
-from fmu_mount.physics.equivalent import EquivalentModel  # noqa: F401  (documents the reference used)
 
 pytestmark = pytest.mark.fmu
 ROOT = Path(__file__).resolve().parents[2]
