@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from fmu_mount.cli import ensure_fmus
+from fmu_mount.build import ensure_fmus
 from fmu_mount.cosim.coupled import coupled_cosimulation, monolithic_reference
 
 REF_DT = 5e-5

@@ -424,6 +424,18 @@ def build_fmu(model: str, out_dir, *, stem: str | None = None, start_values: dic
     return path
 
 
+FMU_NAMES = ("HydraulicMount.fmu", "QuarterCar.fmu", "RoadProfile.fmu")
+
+
+def ensure_fmus(fmu_dir) -> Path:
+    """Build the FMUs into ``fmu_dir`` if any is missing; returns the folder."""
+    fmu_dir = Path(fmu_dir)
+    if not all((fmu_dir / n).is_file() for n in FMU_NAMES):
+        print(f"fmu-mount: building the FMUs into {fmu_dir}", file=sys.stderr)
+        build_all(fmu_dir)
+    return fmu_dir
+
+
 def build_all(out_dir="build/fmus", designs=(), *, docs=None, reference: bool = True,
               log=None) -> list[Path]:
     """Build HydraulicMount, QuarterCar, RoadProfile and HydraulicMount_<design> for each design.

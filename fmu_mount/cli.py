@@ -155,20 +155,10 @@ def _check_output_dir(path) -> None:
         raise CliError(f"output folder {str(p)!r} is not writable")
 
 
-FMU_NAMES = ("HydraulicMount.fmu", "QuarterCar.fmu", "RoadProfile.fmu")
-
-
 def ensure_fmus(fmu_dir):
-    """Build the FMUs into ``fmu_dir`` if any is missing."""
-    from pathlib import Path
+    from .build import ensure_fmus as _ensure
 
-    fmu_dir = Path(fmu_dir)
-    if not all((fmu_dir / n).is_file() for n in FMU_NAMES):
-        from .build import build_all
-
-        print(f"fmu-mount: building the FMUs into {fmu_dir}", file=sys.stderr)
-        build_all(fmu_dir)
-    return fmu_dir
+    return _ensure(fmu_dir)
 
 
 def cmd_run(args) -> int:
@@ -214,6 +204,14 @@ def cmd_ssp(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import main_sweep
+
+    _check_output_dir(args.output)
+    return main_sweep(args.sweep, args.output, args.fmu_dir, args.scheduler, args.workers,
+                      quiet=args.quiet, retry_errors=args.retry_errors)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fmu-mount", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -235,6 +233,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fmu-dir", default="build/fmus", help="folder of the FMUs (default build/fmus)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("sweep", help="run a sweep file: many scenario cases, locally or on dask (docs/sweeps.md)")
+    p.add_argument("sweep", help="sweep file (TOML)")
+    p.add_argument("-o", "--output", required=True, help="output folder (resumable)")
+    p.add_argument("--fmu-dir", default="build/fmus", help="folder of the FMUs (default build/fmus)")
+    p.add_argument("--scheduler", default=None, help="dask.distributed scheduler address, e.g. tcp://host:8786")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--retry-errors", action="store_true", help="re-run cases that failed before")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("ssp", help="write an SSP 1.0 package of a coupled scenario for other tools")
     p.add_argument("scenario", help="scenario file of kind 'coupled'")
     p.add_argument("-o", "--output", required=True, help="the .ssp file to write")

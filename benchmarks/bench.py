@@ -1,0 +1,374 @@
+#!/usr/bin/env python
+"""Benchmarks of fmu-mount (not part of the test suite): one command, one table of ratios.
+
+    .venv/bin/python benchmarks/bench.py [--fmu-dir DIR] [--only a,b,c,d,e,mem] [--repeats N] [--profile]
+
+(a) one HydraulicMount communication step through fmpy's FMU2Slave (setReal x and v, doStep 1 ms,
+    getReal F) divided by the same step of a do-nothing pythonfmu slave with the same interface;
+(b) the same ratio for QuarterCar (set F, F_rate, h, hdot; get x, v) and RoadProfile (get h, hdot);
+(c) the coupled class C scenario's real-time factor (simulated s per wall s of the stepping loop) at
+    1 ms through fmu_mount's master, and its ratio to three do-nothing FMUs under the same master
+    (same connections, order, rate pair, probes and parameters);
+(d) exact K* of the nine designs at 10,000 frequencies each (HydraulicMount.from_design(...)
+    .dynamic_stiffness), in ms;
+(e) sweep throughput (cases/s) with 1 and 2 local worker processes and the ratio;
+(mem) peak RSS per worker process of a 100-case sweep of tiny cases after 10, 50 and 100 cases,
+    with the default worker recycling and without (max_cases_per_process=1000).
+
+The do-nothing slaves (benchmarks/null_slave.py, copied under a unique file stem and class name) are
+built at benchmark time with pythonfmu's FmuBuilder into a temporary folder, in a subprocess; their
+interface is read from the real FMUs' model descriptions.  The real FMUs are built into a temporary
+folder too unless --fmu-dir is given.  Every figure is the median of --repeats runs (default 5;
+(c) and (e) use --slow-repeats, default 3).  Timings on a shared machine are noisy: compare ratios
+measured in one run, not absolute times across runs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from fmu_mount.cosim.coupled import CONNECTIONS, FMU_FILES, ORDER  # noqa: E402
+from fmu_mount.cosim.master import Component, CoSimulation, FmuInstance  # noqa: E402
+
+DT = 1e-3
+GOALS = {"a": ("<= 2.0", lambda v: v <= 2.0), "c": (">= 20 real-time", lambda v: v >= 20.0),
+         "d": ("< 50 ms", lambda v: v < 50.0), "e": (">= 1.7x", lambda v: v >= 1.7)}
+PROBES = [("mount", "x"), ("mount", "v"), ("mount", "F"), ("car", "x_e"), ("car", "y_c"), ("car", "z_w"),
+          ("car", "a_e"), ("car", "a_c"), ("road", "h"), ("car", "x")]  # the runner's for the class C scenario
+
+
+# ----------------------------------------------------------------- do-nothing FMUs
+def _start(var):
+    if var.start is None:
+        return None
+    return {"Real": float, "Integer": int, "Enumeration": int,
+            "Boolean": lambda s: str(s).lower() in ("true", "1"), "String": str}[var.type](var.start)
+
+
+def build_null_fmus(fmu_dir: Path, dest: Path) -> dict:
+    """Do-nothing twins of the three FMUs in ``dest``: {component: path}."""
+    from fmpy import read_model_description
+
+    token = f"{os.getpid():x}{time.time_ns() % 10**6:x}"
+    template = (Path(__file__).resolve().parent / "null_slave.py").read_text()
+    out = {}
+    for comp, fname in FMU_FILES.items():
+        md = read_model_description(str(fmu_dir / fname))
+        model = fname[:-4]
+        interface = [{"name": v.name, "type": "Integer" if v.type == "Enumeration" else v.type,
+                      "causality": v.causality, "variability": v.variability, "start": _start(v)}
+                     for v in md.modelVariables if v.causality in ("input", "output", "parameter")]
+        work = dest / f"src_{comp}"
+        work.mkdir(parents=True)
+        stem, cls = f"bench_null_{model.lower()}_{token}", f"BenchNull{model}{token}"
+        script = work / f"{stem}.py"
+        script.write_text(template.replace("class NullSlave(Fmi2Slave):", f"class {cls}(Fmi2Slave):"))
+        (work / "null_interface.json").write_text(json.dumps(interface))
+        code = ("import sys; from pythonfmu.builder import FmuBuilder; "
+                "FmuBuilder.build_FMU(sys.argv[1], dest=sys.argv[2], project_files=[sys.argv[3]])")
+        target = dest / f"{cls}.fmu"
+        subprocess.run([sys.executable, "-c", code, str(script), str(target), str(work / "null_interface.json")],
+                       check=True, cwd=work, stdout=subprocess.DEVNULL)
+        out[comp] = target
+    return out
+
+
+# ----------------------------------------------------------------- (a), (b): one step
+def _instance(path, params=None) -> FmuInstance:
+    inst = FmuInstance("bench", path)
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    for k, v in (params or {}).items():
+        inst.set(k, v)
+    inst.fmu.exitInitializationMode()
+    return inst
+
+
+def step_time(path, inputs, outputs, *, steps=2000, repeats=5, params=None) -> float:
+    """Median wall time (s) of one communication step: setReal(inputs), doStep(1 ms), getReal(outputs)."""
+    inst = _instance(path, params)
+    try:
+        fmu = inst.fmu
+        vin = [inst.vr(n) for n in inputs]
+        vout = [inst.vr(n) for n in outputs]
+        t = np.arange(steps) * DT
+        values = [list(row) for row in (1e-3 * np.sin(2 * np.pi * 5 * t[:, None] + np.arange(len(vin))))] \
+            if vin else [[]] * steps
+        k0 = 0
+        for k in range(200):  # warm-up (step-map caches)
+            if vin:
+                fmu.setReal(vin, values[k % steps])
+            fmu.doStep(currentCommunicationPoint=k * DT, communicationStepSize=DT)
+            fmu.getReal(vout)
+        k0 = 200
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for k in range(steps):
+                if vin:
+                    fmu.setReal(vin, values[k])
+                fmu.doStep(currentCommunicationPoint=(k0 + k) * DT, communicationStepSize=DT)
+                fmu.getReal(vout)
+            times.append((time.perf_counter() - t0) / steps)
+            k0 += steps
+        return statistics.median(times)
+    finally:
+        inst.close()
+
+
+STEP_IO = {"mount": (["x", "v"], ["F"]), "car": (["F", "F_rate", "h", "hdot"], ["x", "v"]),
+           "road": ([], ["h", "hdot"])}
+
+
+def profile_mount_step(path, steps=3000, top=22) -> str:
+    import cProfile
+    import io
+    import pstats
+
+    inst = _instance(path)
+    try:
+        fmu, vin, vout = inst.fmu, [inst.vr("x"), inst.vr("v")], [inst.vr("F")]
+        for k in range(100):
+            fmu.setReal(vin, [1e-3, 0.0])
+            fmu.doStep(currentCommunicationPoint=k * DT, communicationStepSize=DT)
+            fmu.getReal(vout)
+        pr = cProfile.Profile()
+        pr.enable()
+        for k in range(100, 100 + steps):
+            fmu.setReal(vin, [1e-3 * math.sin(k * 0.03), 0.0])
+            fmu.doStep(currentCommunicationPoint=k * DT, communicationStepSize=DT)
+            fmu.getReal(vout)
+        pr.disable()
+    finally:
+        inst.close()
+    buf = io.StringIO()
+    st = pstats.Stats(pr, stream=buf)
+    st.sort_stats("tottime").print_stats(top)
+    return buf.getvalue()
+
+
+# ----------------------------------------------------------------- (c) coupled RTF
+def _class_c():
+    from fmu_mount.scenarios import load_scenario
+    from fmu_mount.scenarios.runner import mount_parameters
+
+    s = load_scenario(ROOT / "scenarios" / "quarter_car_class_c.toml")
+    params = {"mount": mount_parameters(s, s.designs[0]),
+              "car": {**s.car, "internal_step": s.solver["internal_step_s"]}, "road": dict(s.road)}
+    return s, params
+
+
+def coupled_rtf(paths: dict, params: dict, duration: float) -> tuple[float, float]:
+    """(real-time factor of the stepping loop, set-up seconds) of one coupled run."""
+    comps = [Component(c, str(paths[c]), dict(params[c])) for c in ("road", "car", "mount")]
+    sim = CoSimulation(comps, CONNECTIONS, DT, algorithm="gauss-seidel", order=ORDER,
+                       rate_pairs={("mount", "x"): "v"})
+    t0 = time.perf_counter()
+    sim.setup(duration)
+    setup = time.perf_counter() - t0
+    try:
+        sim.run(duration, PROBES)
+    finally:
+        sim.close()
+    return duration / sim.wall_time, setup
+
+
+# ----------------------------------------------------------------- (d) exact K*
+def exact_kstar_ms(repeats=5) -> float:
+    from fmu_mount.physics import DESIGNS, HydraulicMount
+
+    f = np.linspace(0.0, 100.0, 10_000)
+    times = []
+    for _ in range(repeats + 1):
+        t0 = time.perf_counter()
+        for d in DESIGNS:
+            K = HydraulicMount.from_design(d).dynamic_stiffness(f)
+        times.append(time.perf_counter() - t0)
+        assert K.shape == f.shape
+    return 1e3 * statistics.median(times[1:])  # the first is the warm-up
+
+
+# ----------------------------------------------------------------- (e) sweeps
+def _tiny_sweep(n, duration, discard):
+    from fmu_mount.sweep import parse_sweep
+
+    data = {"base": "quarter_car_class_c.toml", "name": "bench",
+            "sweep": {"road.seed": list(range(n)), "excitation.duration_s": [duration],
+                      "excitation.discard_s": [discard]}}
+    return parse_sweep(data, "<bench sweep>", base_dir=ROOT / "scenarios")
+
+
+def sweep_throughput(fmu_dir, workers, n, duration, repeats, tmp: Path) -> float:
+    from fmu_mount.sweep import run_sweep
+
+    s = _tiny_sweep(n, duration, min(0.1, duration / 2))
+    rates = []
+    for r in range(repeats):
+        out = tmp / f"tp_{workers}_{r}"
+        t0 = time.perf_counter()
+        t = run_sweep(s, out, fmu_dir, workers=workers, progress=False)
+        rates.append(n / (time.perf_counter() - t0))
+        assert len(t.ok) == n, t.errors[:1]
+        shutil.rmtree(out)
+    return statistics.median(rates)
+
+
+def sweep_memory(fmu_dir, tmp: Path, max_cases_per_process) -> dict:
+    from fmu_mount.sweep import run_sweep
+
+    s = _tiny_sweep(100, 0.05, 0.01)
+    out = tmp / f"mem_{max_cases_per_process}"
+    t0 = time.perf_counter()
+    t = run_sweep(s, out, fmu_dir, workers=2, progress=False, max_cases_per_process=max_cases_per_process)
+    wall = time.perf_counter() - t0
+    assert len(t.ok) == 100, t.errors[:1]
+    rows = sorted(t.rows, key=lambda r: r["finished_at"])
+    peaks = {n: max(r["peak_rss_mb"] for r in rows[:n]) for n in (10, 50, 100)}
+    per_proc = {}
+    for r in rows:
+        per_proc[r["worker"]] = per_proc.get(r["worker"], 0) + 1
+    shutil.rmtree(out)
+    return {"peaks": peaks, "processes": len(per_proc), "max_cases_per_process": max(per_proc.values()),
+            "wall_s": wall, "rss_last": rows[-1]["rss_mb"]}
+
+
+def _burn(n: int) -> float:
+    t0 = time.perf_counter()
+    s = 0
+    for i in range(n):
+        s += i * i
+    return time.perf_counter() - t0
+
+
+def cpu_control(repeats: int) -> float:
+    """Speed-up of 2 pure-Python processes over 1 right now: the parallelism the machine offers
+    (the CPUs may be shared with other work; (e) cannot beat this)."""
+    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing as mp
+
+    n = 5_000_000
+    ratios = []
+    with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn")) as ex:
+        list(ex.map(_burn, [1000, 1000]))
+        for _ in range(repeats):
+            t1 = _burn(n)
+            t0 = time.perf_counter()
+            list(ex.map(_burn, [n, n]))
+            ratios.append(2 * t1 / (time.perf_counter() - t0))
+    return statistics.median(ratios)
+
+
+def cpu_pressure() -> str:
+    try:
+        with open("/proc/pressure/cpu") as fh:
+            return fh.readline().split(" ", 1)[1].strip()
+    except OSError:
+        return "n/a"
+
+
+# ----------------------------------------------------------------- main
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--fmu-dir", help="folder of the real FMUs (default: build them into a temporary folder)")
+    p.add_argument("--only", default="a,b,c,d,e,mem", help="comma-separated sections (default all)")
+    p.add_argument("--repeats", type=int, default=5, help="repeats of the fast measurements (default 5)")
+    p.add_argument("--slow-repeats", type=int, default=3, help="repeats of (c) and (e) (default 3)")
+    p.add_argument("--steps", type=int, default=2000, help="steps per repeat in (a), (b) (default 2000)")
+    p.add_argument("--coupled-duration", type=float, default=5.0,
+                   help="simulated seconds of the class C run in (c) (default 5; the scenario has 20)")
+    p.add_argument("--sweep-cases", type=int, default=12, help="cases per throughput run in (e) (default 12)")
+    p.add_argument("--sweep-duration", type=float, default=0.5, help="simulated s per case in (e) (default 0.5)")
+    p.add_argument("--profile", action="store_true", help="also print a cProfile of mount doSteps")
+    args = p.parse_args(argv)
+    only = set(args.only.split(","))
+    tmp = Path(tempfile.mkdtemp(prefix="fmu-mount-bench-"))
+    rows = []  # (item, measured, unit, ratio, goal)
+
+    def add(item, value, unit, ratio=None, goal_key=None):
+        goal = ""
+        if goal_key:
+            text, ok = GOALS[goal_key]
+            goal = f"{text}: {'met' if ok(ratio if ratio is not None and goal_key in 'ae' else value) else 'NOT met'}"
+        rows.append((item, value, unit, ratio, goal))
+        print(f"  {item}: {value:.4g} {unit}" + (f", ratio {ratio:.3g}" if ratio is not None else ""),
+              file=sys.stderr, flush=True)
+
+    try:
+        if args.fmu_dir:
+            fmu_dir = Path(args.fmu_dir).resolve()
+        else:
+            fmu_dir = tmp / "fmus"
+            print(f"building the FMUs into {fmu_dir}", file=sys.stderr, flush=True)
+            subprocess.run([sys.executable, str(ROOT / "build_fmus.py"), "--out", str(fmu_dir)], check=True,
+                           cwd=ROOT, stdout=subprocess.DEVNULL)
+        real = {c: fmu_dir / f for c, f in FMU_FILES.items()}
+        null = build_null_fmus(fmu_dir, tmp / "null") if only & {"a", "b", "c"} else {}
+        reps = args.repeats
+        for comp, label in (("mount", "a"), ("car", "b"), ("road", "b")):
+            if label not in only:
+                continue
+            ins, outs = STEP_IO[comp]
+            tr = step_time(real[comp], ins, outs, steps=args.steps, repeats=reps)
+            tn = step_time(null[comp], ins, outs, steps=args.steps, repeats=reps)
+            name = FMU_FILES[comp][:-4]
+            add(f"({label}) {name} step / do-nothing step ({1e6 * tr:.1f} / {1e6 * tn:.1f} us)", tr / tn, "x",
+                None, "a" if comp == "mount" else None)
+        if "c" in only:
+            s, params = _class_c()
+            runs = [coupled_rtf(real, params, args.coupled_duration) for _ in range(args.slow_repeats)]
+            nruns = [coupled_rtf(null, params, args.coupled_duration) for _ in range(args.slow_repeats)]
+            rtf = statistics.median(r for r, _ in runs)
+            nrtf = statistics.median(r for r, _ in nruns)
+            add(f"(c) class C coupled RTF at 1 ms ({args.coupled_duration:g} s simulated; set-up "
+                f"{statistics.median(s_ for _, s_ in runs):.2f} s)", rtf, "x real time", None, "c")
+            add(f"(c) do-nothing system RTF / ours (do-nothing: {nrtf:.3g} x real time)", nrtf / rtf, "x")
+        if "d" in only:
+            add("(d) exact K* of C1-C9 at 10,000 frequencies each", exact_kstar_ms(reps), "ms", None, "d")
+        if "e" in only:
+            n, dur = args.sweep_cases, args.sweep_duration
+            r1 = sweep_throughput(fmu_dir, 1, n, dur, args.slow_repeats, tmp)
+            r2 = sweep_throughput(fmu_dir, 2, n, dur, args.slow_repeats, tmp)
+            add(f"(e) sweep throughput, 1 worker ({n} cases of {dur:g} s)", r1, "cases/s")
+            add(f"(e) sweep throughput, 2 workers ({os.cpu_count()} CPUs)", r2, "cases/s", r2 / r1, "e")
+            add("(e) control: 2 pure-Python processes / 1, measured now (the machine's free parallelism; "
+                f"CPU pressure {cpu_pressure()})", cpu_control(args.slow_repeats), "x")
+        mem = {}
+        if "mem" in only:
+            from fmu_mount.sweep import MAX_CASES_PER_PROCESS
+
+            for k in (MAX_CASES_PER_PROCESS, 1000):
+                m = mem[k] = sweep_memory(fmu_dir, tmp, k)
+                pk = m["peaks"]
+                add(f"(mem) peak RSS per worker after 10/50/100 cases, max_cases_per_process={k} "
+                    f"({m['processes']} processes, <= {m['max_cases_per_process']} cases each; {m['wall_s']:.0f} s)",
+                    pk[100], f"MiB (10: {pk[10]:.1f}, 50: {pk[50]:.1f}, 100: {pk[100]:.1f})")
+        if args.profile:
+            print(profile_mount_step(real["mount"]))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+    print(f"\nfmu-mount benchmarks (median of {args.repeats} repeats; (c), (e): {args.slow_repeats}; "
+          f"{os.cpu_count()} CPUs, Python {sys.version.split()[0]})\n")
+    print("| item | measured | unit | ratio | goal |")
+    print("|---|---|---|---|---|")
+    for item, value, unit, ratio, goal in rows:
+        print(f"| {item} | {value:.4g} | {unit} | {'' if ratio is None else f'{ratio:.3g}'} | {goal} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
