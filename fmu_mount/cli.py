@@ -272,5 +272,20 @@ def main(argv=None) -> int:
         return EXIT_USAGE
 
 
+def entry() -> None:
+    """Console-script entry: run :func:`main`, then leave without interpreter finalisation.
+
+    Commands that run FMUs load pythonfmu's library into this process, and
+    pythonfmu 0.7.0 frees memory twice when that library is unloaded at exit
+    (docs/hosts.md), which can abort a run whose results are already written.
+    """
+    import os
+
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -18,8 +18,19 @@ Conventions (see docs/fmus.md):
   master sets ``x`` again; the input variable ``x`` itself is never changed
   by the FMU (reading it returns the value the master set).
 * FMU state (get/set/serialize) covers parameters, inputs, the held
-  displacement, time and the full ODE state, so a restored run repeats bit
-  for bit.
+  displacement, time, the full ODE state and any pending bad value, so a
+  restored run repeats bit for bit.
+* Bad values (see docs/hosts.md for the status each one yields): a setter
+  never raises for a bad value.  A bad parameter (non-finite, out of range,
+  unknown choice, n_channels outside 1..4) is stored, logged at once with
+  fmi2Error severity (name, value, allowed range) and makes
+  exitInitializationMode fail; pythonfmu 0.7.0 can report that only as
+  fmi2Fatal.  A non-finite input is refused (the last finite value is
+  kept and logged) and the next doStep returns fmi2Discard until a finite
+  value is set.  doStep also returns fmi2Discard, leaving state, time and
+  outputs untouched, for a step size that is not finite and > 0, a
+  communication point that does not follow the last one, or a step whose
+  result would not be finite.
 
 pythonfmu (0.7.0) finds the slave class with the regex
 ``^class (\\w+)\\(\\s*Fmi2Slave\\s*\\)\\s*:``: keep the declaration below on
@@ -30,6 +41,7 @@ import hashlib
 import importlib
 import importlib.util
 import json
+import math
 import os
 import sys
 
@@ -59,6 +71,14 @@ OUTPUT_DEPENDENCIES = {
     "q_d": {},
     "V_d": {},
 }
+INPUT_UNITS = {"x": "m", "v": "m/s"}
+# A communication point is "the expected one" (the start time, or the last point plus the last step)
+# within TIME_TOLERANCE of the step size plus 1e-12 of |t| (a master's k*dt grid and a running sum
+# differ by a few ulps); anything else is a jump and is refused.
+TIME_TOLERANCE = 1e-6
+# A step needing more internal substeps than this is refused (100 s at internal_step = 1e-4 s): it
+# would take minutes, and is almost surely a unit mistake of the master.
+MAX_SUBSTEPS = 10 ** 6
 # Inputs each output depends on in Initialization Mode (besides the parameters):
 # with initial_state = "equilibrium" the initial state is a function of x.
 INITIAL_DEPENDENCIES = {"F": ("x", "v"), "F_rate": ("x", "v"), "p1": ("x",), "p2": ("x",)}
@@ -137,6 +157,63 @@ def _describe(text, unit, spec=None):
     return f"{text} [{unit_text}]" + (f"; {extra}" if extra else "")
 
 
+def _invalid(name, value, error):
+    """'parameter NAME = VALUE UNIT is invalid: allowed is RANGE' from the physics' ParameterError."""
+    unit = getattr(error, "unit", "")
+    allowed = getattr(error, "allowed", None)
+    return (f"parameter '{name}' = {value!r}{' ' + unit if unit and unit != '1' else ''} is invalid: "
+            + (f"allowed is {allowed}" if allowed else str(error)))
+
+
+# pythonfmu 0.7.0 releases its references to the instance, to its log queue and to the class once
+# when a call raises (handle_py_exception -> cleanPyObject, reported as fmi2Fatal) and again in
+# fmi2FreeInstance.  The second release frees objects still in use, and the interpreter crashes
+# later, in the garbage collector (seen here: a segfault in the next test after freeing an
+# instance whose initialisation failed).  So every method pythonfmu calls takes one more
+# reference to those three objects before an exception leaves it: a failed instance is leaked
+# (a few kB) instead of corrupting the process.  See docs/hosts.md.
+_PYTHONFMU_CALLS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
+                    "terminate", "set_real", "set_integer", "set_boolean", "set_string", "get_real",
+                    "get_integer", "get_boolean", "get_string", "_get_fmu_state", "_set_fmu_state")
+_RAISED = []  # (instance, log queue, class) once per exception pythonfmu saw
+
+
+def _keep_on_raise(method):
+    """``method`` taking the references pythonfmu will release twice when it raises."""
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except BaseException:
+            _RAISED.append((self, self.log_queue, type(self)))
+            raise
+    call.__name__, call.__doc__ = method.__name__, method.__doc__
+    return call
+
+
+def _state_from_bytes(data):
+    """JSON state from bytes; a marker instead of an exception for bytes that are not a state
+    (an exception in this static call could not be compensated like the others)."""
+    try:
+        state = json.loads(bytes(data).decode("utf-8"))
+    except Exception as e:
+        return {"invalid": f"the bytes are not a serialized FMU state of this FMU ({e})"}
+    return state if isinstance(state, dict) else {"invalid": "the bytes are not a serialized FMU state"}
+
+
+def _step_problem(t_expected, current_time, step_size):
+    """Why a doStep(current_time, step_size) expected at ``t_expected`` must be refused, or None."""
+    if not (math.isfinite(step_size) and step_size > 0.0):
+        return f"communication step size {step_size!r} s is invalid: allowed is a finite number > 0 s"
+    if not math.isfinite(current_time):
+        return f"currentCommunicationPoint {current_time!r} s is not finite"
+    tol = TIME_TOLERANCE * step_size + 1e-12 * abs(t_expected)
+    if not abs(current_time - t_expected) <= tol:
+        return (f"currentCommunicationPoint {current_time!r} s does not follow the last communication point: "
+                f"expected {t_expected!r} s (the start time, or the last point plus the last step size; "
+                f"tolerance {tol:.3g} s)")
+    return None
+
+
 class HydraulicMount(Fmi2Slave):
     author = "fmu-mount"
     description = ("Hydraulic engine mount with 1-4 parallel inertia channels and an optional decoupler "
@@ -155,13 +232,23 @@ class HydraulicMount(Fmi2Slave):
         MP, DP = phys.MountParameters, phys.DecouplerParameters
         geo = phys.CHANNEL_DEFAULTS
 
-        # ---- parameters: (kind, FMI name, default, description, unit, min, max); values in _par
+        # ---- parameters: (kind, FMI name, default, description, unit, min, max); values in _par,
+        # each value's own check (the physics' validators) in _checks, current problems in _bad
         self._par = {}
+        self._bad = {}  # parameter name -> message, for values that fail their own check
+        self._bad_inputs = {}  # input name -> message, for refused non-finite input values
+        checks = self._checks = {
+            "n_channels": lambda v: phys.check_int("n_channels", v, minimum=1, maximum=N_MAX),
+            "resistance_law": lambda v: phys.check_choice("resistance_law", v, phys.RESISTANCE_LAWS),
+            "initial_state": lambda v: phys.check_choice("initial_state", v, ("zero", "equilibrium")),
+            "internal_step": lambda v: phys.check_real("internal_step", v, minimum=0.0, unit="s"),
+        }
         # physics.flat's names: MountParameters fields as they are, decoupler fields as
         # decoupler_<field> except the physics names I_d, R_d
         param_vars = []
         for field, spec in list(MP.SPECS.items()) + list(DP.SPECS.items()):
             fmi_name = field if field in MP.SPECS else flat.DECOUPLER_NAMES[field]
+            checks[fmi_name] = spec.check
             if spec.kind == "choice":
                 desc = f"{spec.description}; one of: " + ", ".join(spec.choices)
                 param_vars.append(("string", fmi_name, spec.default, desc, None, None, None))
@@ -175,6 +262,7 @@ class HydraulicMount(Fmi2Slave):
         for k in range(1, N_MAX + 1):
             for attr in ("area", "length"):
                 spec = geo[attr]
+                checks[f"channel[{k}].{attr}"] = spec.check
                 param_vars.append(("real", f"channel[{k}].{attr}", spec.default, _describe(
                     f"{spec.description.replace('one inertia channel', f'inertia channel {k}')} "
                     f"(used when n_channels >= {k})", spec.unit, spec), spec.unit, spec.minimum,
@@ -253,8 +341,18 @@ class HydraulicMount(Fmi2Slave):
             else:
                 var = String(name, start=value, **common)
             self.register_variable(var, nested=False)
+            self._note_parameter(name, self._par[name])
 
     # ------------------------------------------------------------ set-up
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """``Fmi2Slave.log`` with every '%' doubled.
+
+        FMI hosts treat a log message as a printf format (fmpy's logger proxy
+        does) and pythonfmu passes no arguments, so a '%s' in a logged value
+        (a string parameter, say) would make the host read garbage or crash.
+        """
+        super().log(str(msg).replace("%", "%%"), status, category)
+
     def _fatal(self, message):
         """Report an error before raising (pythonfmu turns the exception into fmi2Fatal).
 
@@ -267,26 +365,46 @@ class HydraulicMount(Fmi2Slave):
 
     def _set_parameter(self, name, value):
         if self._initialized:
+            if value == self._par[name]:
+                return  # re-setting the same value changes nothing
             message = (f"{MODEL_NAME} ({self.instance_name}): parameter '{name}' is fixed: it cannot be "
                        "changed after initialisation")
             self._fatal(message)
             raise RuntimeError(message)
         self._par[name] = value
+        self._note_parameter(name, value)
         self._model = None
         self._cache = None
+
+    def _note_parameter(self, name, value):
+        """Check ``value`` on its own; record and log a problem (no exception: the setter stays OK)."""
+        try:
+            self._checks[name](value)
+        except Exception as e:
+            self._bad[name] = _invalid(name, value, e)
+            self.log(f"{MODEL_NAME} ({self.instance_name}): {self._bad[name]}; exitInitializationMode will "
+                     "fail unless a valid value is set first", Fmi2Status.error)
+        else:
+            self._bad.pop(name, None)
 
     def _build(self):
         """(mount, stepper) for the current parameters, validated by the physics.
 
-        An invalid value raises the physics' ParameterError (naming the parameter,
-        value, unit and allowed range), reported first by :meth:`_fatal`.
+        A value that failed its own check, or a combination the physics rejects
+        (ParameterError naming the parameter, value, unit and allowed range),
+        is reported by :meth:`_fatal` and raises: fmi2Fatal in pythonfmu 0.7.0.
         """
         if self._model is None:
-            try:
-                self._model = self._construct()
-            except Exception as e:
-                self._fatal(f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {e}")
-                raise
+            problem = "; ".join(self._bad.values())
+            if not problem:
+                try:
+                    self._model = self._construct()
+                except Exception as e:
+                    problem = str(e)
+            if problem:
+                message = f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {problem}"
+                self._fatal(message)
+                raise ValueError(message)
         return self._model
 
     def _construct(self):
@@ -317,13 +435,31 @@ class HydraulicMount(Fmi2Slave):
         self._cache = None
 
     # ------------------------------------------------------------ inputs
+    def _input_refused(self, name, value):
+        """True (and logged, and pending for the next doStep) if ``value`` is not finite."""
+        if math.isfinite(value):
+            self._bad_inputs.pop(name, None)
+            return False
+        self._bad_inputs[name] = (
+            f"input '{name}' = {value!r} {INPUT_UNITS[name]} is invalid: allowed is a finite number; the "
+            f"last finite value {getattr(self, name)!r} is kept")
+        self.log(f"{MODEL_NAME} ({self.instance_name}): {self._bad_inputs[name]} and doStep is refused "
+                 f"(fmi2Discard) until '{name}' is set to a finite value", Fmi2Status.error)
+        return True
+
     def _set_x(self, value):
-        self.x = float(value)
+        value = float(value)
+        if self._input_refused("x", value):
+            return
+        self.x = value
         self._x_now = self.x
         self._cache = None
 
     def _set_v(self, value):
-        self.v = float(value)
+        value = float(value)
+        if self._input_refused("v", value):
+            return
+        self.v = value
         self._cache = None
 
     # ------------------------------------------------------------ outputs
@@ -351,39 +487,65 @@ class HydraulicMount(Fmi2Slave):
 
     # ------------------------------------------------------------ stepping
     def do_step(self, current_time, step_size):
-        if not step_size >= 0.0:
-            self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
+        """One communication step; False (fmi2Discard) leaves state, time and outputs unchanged."""
+        problem = self._refusal(current_time, step_size)
+        if problem is None:
+            mount, stepper = self._build()
+            dt = self._same_step(step_size)
+            y = stepper.advance(self._y, self._x_now, self.v, dt)
+            # first-order hold: the displacement at the new communication point
+            x_now = self._x_now + self.v * dt
+            # cheap finiteness test (a NaN or inf anywhere makes the sum non-finite); the outputs
+            # are finite functions of a finite state and inputs except for overflow, which shows in F
+            if not (math.isfinite(sum(y.tolist()) + x_now) and math.isfinite(mount.force(y, x_now, self.v))):
+                problem = (f"the state or the outputs would not be finite after the step (inputs x = "
+                           f"{self._x_now!r} m, v = {self.v!r} m/s): check the inputs and internal_step = "
+                           f"{self._par['internal_step']!r} s")
+        if problem is not None:
+            self.log(f"{MODEL_NAME} ({self.instance_name}): doStep({current_time!r}, {step_size!r}) refused "
+                     f"(fmi2Discard); state, time and outputs stay at t = {self._t!r} s: {problem}",
+                     Fmi2Status.error)
             return False
-        _, stepper = self._build()
-        dt = self._same_step(step_size)
-        y = stepper.advance(self._y, self._x_now, self.v, dt)
-        if not np.isfinite(y).all():
-            self.log(f"{MODEL_NAME}: the state is not finite after the step from t = {current_time!r} s "
-                     f"(inputs x = {self._x_now!r} m, v = {self.v!r} m/s): check the inputs and "
-                     f"internal_step = {self._par['internal_step']!r} s", Fmi2Status.error)
-            return False
-        self._y = y
-        # first-order hold: the displacement at the new communication point
-        self._x_now = self._x_now + self.v * dt
+        self._y, self._x_now, self._dt = y, x_now, dt
         self._t = current_time + step_size
         self._cache = None
         return True
+
+    def _refusal(self, current_time, step_size):
+        """Why this doStep must be refused, or None."""
+        if not self._initialized:
+            return "the instance is not initialised (call exitInitializationMode first)"
+        problem = _step_problem(self._t, current_time, step_size)
+        if problem is None and self._bad_inputs:
+            problem = "; ".join(self._bad_inputs.values())
+        if problem is None and step_size > MAX_SUBSTEPS * self._par["internal_step"]:
+            problem = (f"communication step size {step_size!r} s needs more than {MAX_SUBSTEPS} substeps of "
+                       f"internal_step = {self._par['internal_step']!r} s; use shorter steps or a larger "
+                       "internal_step")
+        return problem
 
     def _same_step(self, step_size):
         """``step_size``, or the previous step if within SAME_STEP of it (see SAME_STEP)."""
         if self._dt is not None and abs(step_size - self._dt) <= SAME_STEP * self._dt:
             return self._dt
-        self._dt = float(step_size)
-        return self._dt
+        return float(step_size)
 
     # ------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
         return {"par": dict(self._par), "x": self.x, "v": self.v, "x_now": self._x_now, "t": self._t,
                 "dt": self._dt,
                 "initialized": self._initialized,
-                "y": None if self._y is None else [float(a) for a in self._y]}
+                "y": None if self._y is None else [float(a) for a in self._y],
+                "bad": dict(self._bad), "bad_inputs": dict(self._bad_inputs)}
+
+    _fmu_state_from_bytes = staticmethod(_state_from_bytes)
 
     def _set_fmu_state(self, state):
+        if "invalid" in state or set(state) != set(self._get_fmu_state()):
+            message = (f"{MODEL_NAME} ({self.instance_name}): setFMUstate: "
+                       f"{state.get('invalid', 'not an FMU state of this FMU')}")
+            self._fatal(message)
+            raise ValueError(message)
         self._initialized = False  # allow restoring the parameters
         if state["par"] != self._par:
             self._par = dict(state["par"])
@@ -391,7 +553,29 @@ class HydraulicMount(Fmi2Slave):
         self.x, self.v, self._x_now, self._t = state["x"], state["v"], state["x_now"], state["t"]
         self._dt = state["dt"]
         self._y = None if state["y"] is None else np.array(state["y"], dtype=float)
+        self._bad, self._bad_inputs = dict(state["bad"]), dict(state["bad_inputs"])
         self._initialized = state["initialized"]
         if self._initialized:
             self._build()
         self._cache = None
+
+
+for _name in _PYTHONFMU_CALLS:
+    setattr(HydraulicMount, _name, _keep_on_raise(getattr(HydraulicMount, _name)))
+
+
+# pythonfmu 0.7.0 (findClass in PySlaveInstance.cpp) runs this whole file again at every
+# fmi2Instantiate, with this module's dict as globals and a fresh dict as locals, keeps for ever a
+# list of the MRO of every class it finds there (and their reprs), and releases the module's dict
+# once more than it should.  Left alone, each instance leaks a copy of the class with all its
+# methods (~190 kB for the mount) and the copies' references keep the over-released dict alive.
+# So, on such a run: hand pythonfmu the class made at import (the copy just made is garbage),
+# leave no other class in the fresh namespace, and hold one reference to the dict per run
+# (8 bytes), which keeps its count right.  See docs/hosts.md.
+if globals() is not locals():
+    for _name, _value in list(locals().items()):
+        if isinstance(_value, type):
+            del locals()[_name]
+    del _name, _value
+    HydraulicMount = globals()["HydraulicMount"]
+    globals().setdefault("_PYTHONFMU_RUNS", []).append(globals())

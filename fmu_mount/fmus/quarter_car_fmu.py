@@ -18,7 +18,15 @@ for how it is loaded).
 * Stepping: ``QuarterCar.stepper(internal_step)`` of the physics (RK4
   substeps; one cached matrix-vector product per step in equilibrium
   coordinates, equal to stepping to rounding).
-* FMU state covers parameters, inputs, time and the ODE state.
+* FMU state covers parameters, inputs, time, the ODE state and any pending
+  bad value.
+* Bad values (docs/hosts.md): a bad parameter is stored, logged at once and
+  makes exitInitializationMode fail (fmi2Fatal, the only failure status
+  pythonfmu 0.7.0 has there); a non-finite input is refused (the last
+  finite value is kept, logged) and the next doStep returns fmi2Discard
+  until a finite value is set; doStep also returns fmi2Discard, changing
+  nothing, for a step size that is not finite and > 0, a communication
+  point that does not follow the last one, or a non-finite result.
 
 Keep the class declaration on one line deriving directly from Fmi2Slave
 (pythonfmu finds it with a regex) and no ``from __future__`` import.
@@ -27,6 +35,7 @@ import hashlib
 import importlib
 import importlib.util
 import json
+import math
 import os
 import sys
 
@@ -55,6 +64,10 @@ OUTPUT_DEPENDENCIES = {
     "v": {},
 }
 INITIAL_DEPENDENCIES = {"a_e": ("F", "F_exc"), "a_c": ("F",), "a_w": ("h", "hdot")}
+INPUT_UNITS = {"F": "N", "F_rate": "N/s", "h": "m", "hdot": "m/s", "F_exc": "N"}
+# Communication-point tolerance and substep limit: see hydraulic_mount_fmu.py.
+TIME_TOLERANCE = 1e-6
+MAX_SUBSTEPS = 10 ** 6
 
 
 def _load_physics(resources):
@@ -117,6 +130,63 @@ def _describe(text, unit, spec=None):
     return f"{text} [{unit_text}]" + ("; must be " + " and ".join(parts) if parts else "")
 
 
+def _invalid(name, value, error):
+    """'parameter NAME = VALUE UNIT is invalid: allowed is RANGE' from the physics' ParameterError."""
+    unit = getattr(error, "unit", "")
+    allowed = getattr(error, "allowed", None)
+    return (f"parameter '{name}' = {value!r}{' ' + unit if unit and unit != '1' else ''} is invalid: "
+            + (f"allowed is {allowed}" if allowed else str(error)))
+
+
+# pythonfmu 0.7.0 releases its references to the instance, to its log queue and to the class once
+# when a call raises (handle_py_exception -> cleanPyObject, reported as fmi2Fatal) and again in
+# fmi2FreeInstance.  The second release frees objects still in use, and the interpreter crashes
+# later, in the garbage collector (seen here: a segfault in the next test after freeing an
+# instance whose initialisation failed).  So every method pythonfmu calls takes one more
+# reference to those three objects before an exception leaves it: a failed instance is leaked
+# (a few kB) instead of corrupting the process.  See docs/hosts.md.
+_PYTHONFMU_CALLS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
+                    "terminate", "set_real", "set_integer", "set_boolean", "set_string", "get_real",
+                    "get_integer", "get_boolean", "get_string", "_get_fmu_state", "_set_fmu_state")
+_RAISED = []  # (instance, log queue, class) once per exception pythonfmu saw
+
+
+def _keep_on_raise(method):
+    """``method`` taking the references pythonfmu will release twice when it raises."""
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except BaseException:
+            _RAISED.append((self, self.log_queue, type(self)))
+            raise
+    call.__name__, call.__doc__ = method.__name__, method.__doc__
+    return call
+
+
+def _state_from_bytes(data):
+    """JSON state from bytes; a marker instead of an exception for bytes that are not a state
+    (an exception in this static call could not be compensated like the others)."""
+    try:
+        state = json.loads(bytes(data).decode("utf-8"))
+    except Exception as e:
+        return {"invalid": f"the bytes are not a serialized FMU state of this FMU ({e})"}
+    return state if isinstance(state, dict) else {"invalid": "the bytes are not a serialized FMU state"}
+
+
+def _step_problem(t_expected, current_time, step_size):
+    """Why a doStep(current_time, step_size) expected at ``t_expected`` must be refused, or None."""
+    if not (math.isfinite(step_size) and step_size > 0.0):
+        return f"communication step size {step_size!r} s is invalid: allowed is a finite number > 0 s"
+    if not math.isfinite(current_time):
+        return f"currentCommunicationPoint {current_time!r} s is not finite"
+    tol = TIME_TOLERANCE * step_size + 1e-12 * abs(t_expected)
+    if not abs(current_time - t_expected) <= tol:
+        return (f"currentCommunicationPoint {current_time!r} s does not follow the last communication point: "
+                f"expected {t_expected!r} s (the start time, or the last point plus the last step size; "
+                f"tolerance {tol:.3g} s)")
+    return None
+
+
 class QuarterCar(Fmi2Slave):
     author = "fmu-mount"
     description = ("Quarter car carrying the engine on one mount (Lin 2023 eq. 23): engine x_e, body y_c, "
@@ -146,6 +216,10 @@ class QuarterCar(Fmi2Slave):
         self._model = None  # (car, stepping function) for the current parameters
         self._y = None
         self._cache = None
+        self._bad = {}  # parameter name -> message, for values that fail their own check
+        self._bad_inputs = {}  # input name -> message, for refused non-finite input values
+        self._checks = {name: spec.check for name, spec in QP.SPECS.items()}
+        self._checks["internal_step"] = lambda v: phys.check_real("internal_step", v, minimum=0.0, unit="s")
 
         input_desc = {
             "F": ("N", "mount force, tension positive (F > 0 pulls the engine down and the body up) [N]; "
@@ -218,8 +292,19 @@ class QuarterCar(Fmi2Slave):
             getter=lambda: self._par["internal_step"],
             setter=lambda val: self._set_parameter("internal_step", val)), unit="s", min=0.0),
             nested=False)
+        for name, value in self._par.items():
+            self._note_parameter(name, value)
 
     # ------------------------------------------------------------ set-up
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """``Fmi2Slave.log`` with every '%' doubled.
+
+        FMI hosts treat a log message as a printf format (fmpy's logger proxy
+        does) and pythonfmu passes no arguments, so a '%s' in a logged value
+        (a string parameter, say) would make the host read garbage or crash.
+        """
+        super().log(str(msg).replace("%", "%%"), status, category)
+
     def _fatal(self, message):
         """Report an error before raising (pythonfmu turns the exception into fmi2Fatal).
 
@@ -232,26 +317,45 @@ class QuarterCar(Fmi2Slave):
 
     def _set_parameter(self, name, value):
         if self._initialized:
+            if value == self._par[name]:
+                return  # re-setting the same value changes nothing
             message = (f"{MODEL_NAME} ({self.instance_name}): parameter '{name}' is fixed: it cannot be "
                        "changed after initialisation")
             self._fatal(message)
             raise RuntimeError(message)
         self._par[name] = value
+        self._note_parameter(name, value)
         self._model = None
         self._cache = None
 
-    def _build(self):
-        """(car, step) for the current parameters; ``step(y, u, dt)`` advances one communication step.
+    def _note_parameter(self, name, value):
+        """Check ``value`` on its own; record and log a problem (no exception: the setter stays OK)."""
+        try:
+            self._checks[name](value)
+        except Exception as e:
+            self._bad[name] = _invalid(name, value, e)
+            self.log(f"{MODEL_NAME} ({self.instance_name}): {self._bad[name]}; exitInitializationMode will "
+                     "fail unless a valid value is set first", Fmi2Status.error)
+        else:
+            self._bad.pop(name, None)
 
-        An invalid value raises the physics' ParameterError (naming the parameter,
-        value, unit and allowed range), reported first by :meth:`_fatal`.
+    def _build(self):
+        """(car, stepper) for the current parameters.
+
+        A value that failed its own check, or a combination the physics rejects,
+        is reported by :meth:`_fatal` and raises: fmi2Fatal in pythonfmu 0.7.0.
         """
         if self._model is None:
-            try:
-                self._model = self._construct()
-            except Exception as e:
-                self._fatal(f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {e}")
-                raise
+            problem = "; ".join(self._bad.values())
+            if not problem:
+                try:
+                    self._model = self._construct()
+                except Exception as e:
+                    problem = str(e)
+            if problem:
+                message = f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {problem}"
+                self._fatal(message)
+                raise ValueError(message)
         return self._model
 
     def _construct(self):
@@ -276,7 +380,16 @@ class QuarterCar(Fmi2Slave):
 
     # ------------------------------------------------------------ inputs / outputs
     def _set_input(self, name, value):
-        self._u[name] = float(value)
+        value = float(value)
+        if not math.isfinite(value):
+            self._bad_inputs[name] = (
+                f"input '{name}' = {value!r} {INPUT_UNITS[name]} is invalid: allowed is a finite number; the "
+                f"last finite value {self._u[name]!r} is kept")
+            self.log(f"{MODEL_NAME} ({self.instance_name}): {self._bad_inputs[name]} and doStep is refused "
+                     f"(fmi2Discard) until '{name}' is set to a finite value", Fmi2Status.error)
+            return
+        self._bad_inputs.pop(name, None)
+        self._u[name] = value
         self._cache = None
 
     def _accelerations(self):
@@ -292,42 +405,91 @@ class QuarterCar(Fmi2Slave):
 
     # ------------------------------------------------------------ stepping
     def do_step(self, current_time, step_size):
-        if not step_size >= 0.0:
-            self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
+        """One communication step; False (fmi2Discard) leaves state, time and outputs unchanged."""
+        problem = self._refusal(current_time, step_size)
+        if problem is None:
+            car, stepper = self._build()
+            u = self._u
+            dt = self._same_step(step_size)
+            y = stepper.advance(self._y, np.array([u["F"], u["h"], u["hdot"], u["F_exc"]]),
+                                np.array([u["F_rate"], u["hdot"], 0.0, 0.0]), dt)
+            # the accelerations at the new point (kept: the getters would compute the same); a NaN
+            # or inf anywhere makes the sum non-finite (the other outputs are finite with the state)
+            acc = car.accelerations(y, u["F"], u["h"], u["hdot"], u["F_exc"])
+            if not math.isfinite(sum(y.tolist()) + sum(acc.tolist())):
+                problem = (f"the state or the outputs would not be finite after the step (inputs {u}): check "
+                           f"the inputs and internal_step = {self._par['internal_step']!r} s")
+        if problem is not None:
+            self.log(f"{MODEL_NAME} ({self.instance_name}): doStep({current_time!r}, {step_size!r}) refused "
+                     f"(fmi2Discard); state, time and outputs stay at t = {self._t!r} s: {problem}",
+                     Fmi2Status.error)
             return False
-        _, stepper = self._build()
-        u = self._u
-        y = stepper.advance(self._y, np.array([u["F"], u["h"], u["hdot"], u["F_exc"]]),
-                            np.array([u["F_rate"], u["hdot"], 0.0, 0.0]), self._same_step(step_size))
-        if not np.isfinite(y).all():
-            self.log(f"{MODEL_NAME}: the state is not finite after the step from t = {current_time!r} s "
-                     f"(inputs {self._u}): check the inputs and internal_step = "
-                     f"{self._par['internal_step']!r} s", Fmi2Status.error)
-            return False
-        self._y = y
+        self._y, self._dt = y, dt
         self._t = current_time + step_size
-        self._cache = None
+        self._cache = acc
         return True
+
+    def _refusal(self, current_time, step_size):
+        """Why this doStep must be refused, or None."""
+        if not self._initialized:
+            return "the instance is not initialised (call exitInitializationMode first)"
+        problem = _step_problem(self._t, current_time, step_size)
+        if problem is None and self._bad_inputs:
+            problem = "; ".join(self._bad_inputs.values())
+        if problem is None and step_size > MAX_SUBSTEPS * self._par["internal_step"]:
+            problem = (f"communication step size {step_size!r} s needs more than {MAX_SUBSTEPS} substeps of "
+                       f"internal_step = {self._par['internal_step']!r} s; use shorter steps or a larger "
+                       "internal_step")
+        return problem
 
     def _same_step(self, step_size):
         """``step_size``, or the previous step if within SAME_STEP of it (see SAME_STEP)."""
         if self._dt is not None and abs(step_size - self._dt) <= SAME_STEP * self._dt:
             return self._dt
-        self._dt = float(step_size)
-        return self._dt
+        return float(step_size)
 
     # ------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
         return {"par": dict(self._par), "u": dict(self._u), "t": self._t, "dt": self._dt,
                 "initialized": self._initialized,
-                "y": None if self._y is None else [float(a) for a in self._y]}
+                "y": None if self._y is None else [float(a) for a in self._y],
+                "bad": dict(self._bad), "bad_inputs": dict(self._bad_inputs)}
+
+    _fmu_state_from_bytes = staticmethod(_state_from_bytes)
 
     def _set_fmu_state(self, state):
+        if "invalid" in state or set(state) != set(self._get_fmu_state()):
+            message = (f"{MODEL_NAME} ({self.instance_name}): setFMUstate: "
+                       f"{state.get('invalid', 'not an FMU state of this FMU')}")
+            self._fatal(message)
+            raise ValueError(message)
         if state["par"] != self._par:
             self._par = dict(state["par"])
             self._model = None
         self._u = {n: float(state["u"][n]) for n in INPUTS}
         self._t, self._dt = state["t"], state["dt"]
         self._y = None if state["y"] is None else np.array(state["y"], dtype=float)
+        self._bad, self._bad_inputs = dict(state["bad"]), dict(state["bad_inputs"])
         self._initialized = state["initialized"]
         self._cache = None
+
+
+for _name in _PYTHONFMU_CALLS:
+    setattr(QuarterCar, _name, _keep_on_raise(getattr(QuarterCar, _name)))
+
+
+# pythonfmu 0.7.0 (findClass in PySlaveInstance.cpp) runs this whole file again at every
+# fmi2Instantiate, with this module's dict as globals and a fresh dict as locals, keeps for ever a
+# list of the MRO of every class it finds there (and their reprs), and releases the module's dict
+# once more than it should.  Left alone, each instance leaks a copy of the class with all its
+# methods (~190 kB for the mount) and the copies' references keep the over-released dict alive.
+# So, on such a run: hand pythonfmu the class made at import (the copy just made is garbage),
+# leave no other class in the fresh namespace, and hold one reference to the dict per run
+# (8 bytes), which keeps its count right.  See docs/hosts.md.
+if globals() is not locals():
+    for _name, _value in list(locals().items()):
+        if isinstance(_value, type):
+            del locals()[_name]
+    del _name, _value
+    QuarterCar = globals()["QuarterCar"]
+    globals().setdefault("_PYTHONFMU_RUNS", []).append(globals())

@@ -10,8 +10,14 @@ profile as the physics generator, bit for bit.
   sum and its time derivative at the current communication point.
 * Time bookkeeping: while the master keeps a constant step, the current
   time is ``t_b + k dt`` (never a running sum), so it equals a master's
-  ``k * dt`` grid exactly; a new step size (or a jump) starts a new base.
-* FMU state covers parameters and the time bookkeeping.
+  ``k * dt`` grid exactly; a new step size starts a new base (a jump in time is refused).
+* FMU state covers parameters, the time bookkeeping and any pending bad
+  value.
+* Bad values (docs/hosts.md): a bad parameter is stored, logged at once and
+  makes exitInitializationMode fail (fmi2Fatal, the only failure status
+  pythonfmu 0.7.0 has there); doStep returns fmi2Discard, changing nothing,
+  for a step size that is not finite and > 0 or a communication point that
+  does not follow the last one.
 
 Keep the class declaration on one line deriving directly from Fmi2Slave
 (pythonfmu finds it with a regex) and no ``from __future__`` import.
@@ -20,6 +26,7 @@ import hashlib
 import importlib
 import importlib.util
 import json
+import math
 import os
 import sys
 
@@ -37,6 +44,8 @@ INITIAL_DEPENDENCIES = {}
 UNIT_OF = {"speed": "m/s", "length": "m", "n_min": "1/m", "n_max": "1/m", "waviness": "1"}
 # Relative tolerance for recognising the master's step as the same constant step.
 SAME_STEP = 1e-9
+# Communication-point tolerance: see hydraulic_mount_fmu.py.
+TIME_TOLERANCE = 1e-6
 
 
 def _load_physics(resources):
@@ -100,6 +109,63 @@ def _describe(text, unit, spec):
     return text + ("; must be " + " and ".join(parts) if parts else "")
 
 
+def _invalid(name, value, error):
+    """'parameter NAME = VALUE UNIT is invalid: allowed is RANGE' from the physics' ParameterError."""
+    unit = getattr(error, "unit", "")
+    allowed = getattr(error, "allowed", None)
+    return (f"parameter '{name}' = {value!r}{' ' + unit if unit and unit != '1' else ''} is invalid: "
+            + (f"allowed is {allowed}" if allowed else str(error)))
+
+
+# pythonfmu 0.7.0 releases its references to the instance, to its log queue and to the class once
+# when a call raises (handle_py_exception -> cleanPyObject, reported as fmi2Fatal) and again in
+# fmi2FreeInstance.  The second release frees objects still in use, and the interpreter crashes
+# later, in the garbage collector (seen here: a segfault in the next test after freeing an
+# instance whose initialisation failed).  So every method pythonfmu calls takes one more
+# reference to those three objects before an exception leaves it: a failed instance is leaked
+# (a few kB) instead of corrupting the process.  See docs/hosts.md.
+_PYTHONFMU_CALLS = ("setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step",
+                    "terminate", "set_real", "set_integer", "set_boolean", "set_string", "get_real",
+                    "get_integer", "get_boolean", "get_string", "_get_fmu_state", "_set_fmu_state")
+_RAISED = []  # (instance, log queue, class) once per exception pythonfmu saw
+
+
+def _keep_on_raise(method):
+    """``method`` taking the references pythonfmu will release twice when it raises."""
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except BaseException:
+            _RAISED.append((self, self.log_queue, type(self)))
+            raise
+    call.__name__, call.__doc__ = method.__name__, method.__doc__
+    return call
+
+
+def _state_from_bytes(data):
+    """JSON state from bytes; a marker instead of an exception for bytes that are not a state
+    (an exception in this static call could not be compensated like the others)."""
+    try:
+        state = json.loads(bytes(data).decode("utf-8"))
+    except Exception as e:
+        return {"invalid": f"the bytes are not a serialized FMU state of this FMU ({e})"}
+    return state if isinstance(state, dict) else {"invalid": "the bytes are not a serialized FMU state"}
+
+
+def _step_problem(t_expected, current_time, step_size):
+    """Why a doStep(current_time, step_size) expected at ``t_expected`` must be refused, or None."""
+    if not (math.isfinite(step_size) and step_size > 0.0):
+        return f"communication step size {step_size!r} s is invalid: allowed is a finite number > 0 s"
+    if not math.isfinite(current_time):
+        return f"currentCommunicationPoint {current_time!r} s is not finite"
+    tol = TIME_TOLERANCE * step_size + 1e-12 * abs(t_expected)
+    if not abs(current_time - t_expected) <= tol:
+        return (f"currentCommunicationPoint {current_time!r} s does not follow the last communication point: "
+                f"expected {t_expected!r} s (the start time, or the last point plus the last step size; "
+                f"tolerance {tol:.3g} s)")
+    return None
+
+
 class RoadProfile(Fmi2Slave):
     author = "fmu-mount"
     description = ("ISO 8608 road profile as a sum of harmonics h(s) = sum a_k cos(2 pi n_k s + phi_k) at "
@@ -122,6 +188,8 @@ class RoadProfile(Fmi2Slave):
         self._cache = None  # (t, (h, hdot))
         self._t = 0.0
         self._tb, self._dt, self._k = 0.0, None, 0
+        self._bad = {}  # parameter name -> message, for values that fail their own check
+        self._checks = {name: spec.check for name, spec in specs.items()}
 
         self.register_variable(_with_attributes(Real(
             "h", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
@@ -154,8 +222,18 @@ class RoadProfile(Fmi2Slave):
                 var = _with_attributes(Real(name, start=value, description=_describe(text, unit, spec),
                                             **common), unit=unit, min=spec.minimum, max=spec.maximum)
             self.register_variable(var, nested=False)
+            self._note_parameter(name, value)
 
     # ------------------------------------------------------------ set-up
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """``Fmi2Slave.log`` with every '%' doubled.
+
+        FMI hosts treat a log message as a printf format (fmpy's logger proxy
+        does) and pythonfmu passes no arguments, so a '%s' in a logged value
+        (a string parameter, say) would make the host read garbage or crash.
+        """
+        super().log(str(msg).replace("%", "%%"), status, category)
+
     def _fatal(self, message):
         """Report an error before raising (pythonfmu turns the exception into fmi2Fatal).
 
@@ -168,23 +246,46 @@ class RoadProfile(Fmi2Slave):
 
     def _set_parameter(self, name, value):
         if self._initialized:
+            if value == self._par[name]:
+                return  # re-setting the same value changes nothing
             message = (f"{MODEL_NAME} ({self.instance_name}): parameter '{name}' is fixed: it cannot be "
                        "changed after initialisation")
             self._fatal(message)
             raise RuntimeError(message)
         self._par[name] = value
+        self._note_parameter(name, value)
         self._road = None
         self._cache = None
 
+    def _note_parameter(self, name, value):
+        """Check ``value`` on its own; record and log a problem (no exception: the setter stays OK)."""
+        try:
+            self._checks[name](value)
+        except Exception as e:
+            self._bad[name] = _invalid(name, value, e)
+            self.log(f"{MODEL_NAME} ({self.instance_name}): {self._bad[name]}; exitInitializationMode will "
+                     "fail unless a valid value is set first", Fmi2Status.error)
+        else:
+            self._bad.pop(name, None)
+
     def _build(self):
-        """The HarmonicRoad of the current parameters (RoadSpec validates them)."""
+        """The HarmonicRoad of the current parameters (RoadSpec validates them).
+
+        A value that failed its own check, or a combination the physics rejects,
+        is reported by :meth:`_fatal` and raises: fmi2Fatal in pythonfmu 0.7.0.
+        """
         if self._road is None:
-            rm = self._road_mod
-            try:
-                self._road = rm.HarmonicRoad(rm.RoadSpec(**self._par))
-            except Exception as e:
-                self._fatal(f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {e}")
-                raise
+            problem = "; ".join(self._bad.values())
+            if not problem:
+                rm = self._road_mod
+                try:
+                    self._road = rm.HarmonicRoad(rm.RoadSpec(**self._par))
+                except Exception as e:
+                    problem = str(e)
+            if problem:
+                message = f"{MODEL_NAME} ({self.instance_name}): invalid parameters: {problem}"
+                self._fatal(message)
+                raise ValueError(message)
         return self._road
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
@@ -205,14 +306,20 @@ class RoadProfile(Fmi2Slave):
 
     # ------------------------------------------------------------ stepping
     def do_step(self, current_time, step_size):
-        if not step_size >= 0.0:
-            self.log(f"{MODEL_NAME}: communication step {step_size!r} s is not >= 0", Fmi2Status.error)
+        """One communication step; False (fmi2Discard) leaves the time unchanged."""
+        if not self._initialized:
+            problem = "the instance is not initialised (call exitInitializationMode first)"
+        else:
+            problem = _step_problem(self._t, current_time, step_size)
+        if problem is not None:
+            self.log(f"{MODEL_NAME} ({self.instance_name}): doStep({current_time!r}, {step_size!r}) refused "
+                     f"(fmi2Discard); the time stays at t = {self._t!r} s: {problem}", Fmi2Status.error)
             return False
         dt = self._dt
         if (dt is not None and abs(step_size - dt) <= SAME_STEP * dt
                 and abs(current_time - (self._tb + self._k * dt)) <= SAME_STEP * max(abs(current_time), dt)):
             self._k += 1
-        else:  # first step, new step size or a jump: new base
+        else:  # first step, new step size (or a point off the grid within the tolerance): new base
             self._tb, self._dt, self._k = float(current_time), float(step_size), 1
         self._t = self._tb + self._k * self._dt
         return True
@@ -220,12 +327,41 @@ class RoadProfile(Fmi2Slave):
     # ------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
         return {"par": dict(self._par), "t": self._t, "tb": self._tb, "dt": self._dt, "k": self._k,
-                "initialized": self._initialized}
+                "initialized": self._initialized, "bad": dict(self._bad)}
+
+    _fmu_state_from_bytes = staticmethod(_state_from_bytes)
 
     def _set_fmu_state(self, state):
+        if "invalid" in state or set(state) != set(self._get_fmu_state()):
+            message = (f"{MODEL_NAME} ({self.instance_name}): setFMUstate: "
+                       f"{state.get('invalid', 'not an FMU state of this FMU')}")
+            self._fatal(message)
+            raise ValueError(message)
         if state["par"] != self._par:
             self._par = dict(state["par"])
             self._road = None
         self._t, self._tb, self._dt, self._k = state["t"], state["tb"], state["dt"], state["k"]
+        self._bad = dict(state["bad"])
         self._initialized = state["initialized"]
         self._cache = None
+
+
+for _name in _PYTHONFMU_CALLS:
+    setattr(RoadProfile, _name, _keep_on_raise(getattr(RoadProfile, _name)))
+
+
+# pythonfmu 0.7.0 (findClass in PySlaveInstance.cpp) runs this whole file again at every
+# fmi2Instantiate, with this module's dict as globals and a fresh dict as locals, keeps for ever a
+# list of the MRO of every class it finds there (and their reprs), and releases the module's dict
+# once more than it should.  Left alone, each instance leaks a copy of the class with all its
+# methods (~190 kB for the mount) and the copies' references keep the over-released dict alive.
+# So, on such a run: hand pythonfmu the class made at import (the copy just made is garbage),
+# leave no other class in the fresh namespace, and hold one reference to the dict per run
+# (8 bytes), which keeps its count right.  See docs/hosts.md.
+if globals() is not locals():
+    for _name, _value in list(locals().items()):
+        if isinstance(_value, type):
+            del locals()[_name]
+    del _name, _value
+    RoadProfile = globals()["RoadProfile"]
+    globals().setdefault("_PYTHONFMU_RUNS", []).append(globals())
