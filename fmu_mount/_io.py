@@ -7,6 +7,12 @@ from contextlib import contextmanager
 from pathlib import Path
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
 def atomic_write(path, mode: str = "w", **kw):
     """Write to a temporary file beside ``path`` and rename it into place on success."""
@@ -16,6 +22,7 @@ def atomic_write(path, mode: str = "w", **kw):
     try:
         with os.fdopen(fd, mode, **kw) as fh:
             yield fh
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         try:

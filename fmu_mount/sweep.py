@@ -54,7 +54,6 @@ import sys
 import tempfile
 import threading
 import time
-import tomllib
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,7 +61,7 @@ from pathlib import Path
 from ._io import atomic_write
 from ._progress import Progress
 from .physics import DESIGNS
-from .scenarios.loader import ScenarioError, load_scenario, parse_scenario
+from .scenarios.loader import ScenarioError, load_scenario, parse_scenario, read_toml
 
 __all__ = ["Case", "Sweep", "SweepTable", "load_sweep", "parse_sweep", "check_sweep", "run_sweep",
            "main_sweep", "read_table", "MAX_CASES_PER_PROCESS"]
@@ -204,21 +203,6 @@ def _message(exc: ScenarioError) -> str:
     return text[len(prefix):] if text.startswith(prefix) else text
 
 
-def _read_toml(src: str, path: Path) -> dict:
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(src, "", "no such file") from None
-    except OSError as exc:
-        raise ScenarioError(src, "", f"cannot be read: {exc.strerror}") from None
-    try:
-        return tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(src, "", f"is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(src, "", f"is not valid TOML: {exc}") from None
-
-
 def parse_sweep(data: dict, source: str = "<sweep>", base_dir=".", default_name: str = "sweep",
                 keep_timeseries=None) -> Sweep:
     """Validate the parsed TOML ``data`` of a sweep; raise ScenarioError naming ``source`` and the key.
@@ -245,7 +229,7 @@ def parse_sweep(data: dict, source: str = "<sweep>", base_dir=".", default_name:
     if not base.is_file():
         raise ScenarioError(src, "base", f"= {data['base']!r}: no such file {str(base)!r}")
     scenario = load_scenario(base)  # errors name the base file
-    base_data = _read_toml(str(base), base)
+    base_data = read_toml(base)
 
     # product axes
     axes = {}
@@ -344,7 +328,7 @@ def _located(exc: ScenarioError, src: str, where: dict, cid: str) -> ScenarioErr
 def load_sweep(path, *, keep_timeseries=None) -> Sweep:
     """Read and validate a sweep file; errors name the file and the key."""
     path = Path(path)
-    data = _read_toml(str(path), path)
+    data = read_toml(path)
     return parse_sweep(data, str(path), base_dir=path.parent, default_name=path.stem,
                        keep_timeseries=keep_timeseries)
 

@@ -39,11 +39,10 @@ is refused.  How other tools load the package and their quirks: ``docs/ssp.md``.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
+from .._io import atomic_write
 from . import coupled as _coupled  # CONNECTIONS, FMU_FILES, ORDER: read at call time
 
 __all__ = ["write_ssp", "choose_case", "component_parameters", "SSD_NAME", "NS", "ANNOTATION_TYPE",
@@ -242,25 +241,14 @@ def write_ssp(scenario, path, fmu_dir, design=None) -> Path:
     ssd = _build_ssd(scenario, case, variables, component_parameters(scenario, case[0]))
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh, zipfile.ZipFile(fh, "w") as zf:
-            info = zipfile.ZipInfo(SSD_NAME, date_time=_ZIP_DATE)
-            info.compress_type = zipfile.ZIP_DEFLATED
+    with atomic_write(path, "wb") as fh, zipfile.ZipFile(fh, "w") as zf:
+        info = zipfile.ZipInfo(SSD_NAME, date_time=_ZIP_DATE)
+        info.compress_type = zipfile.ZIP_DEFLATED
+        info.external_attr = 0o644 << 16
+        zf.writestr(info, ssd)
+        for comp in _coupled.ORDER:  # FMUs are zips already: stored
+            info = zipfile.ZipInfo(f"resources/{_coupled.FMU_FILES[comp]}", date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_STORED
             info.external_attr = 0o644 << 16
-            zf.writestr(info, ssd)
-            for comp in _coupled.ORDER:  # FMUs are zips already: stored
-                info = zipfile.ZipInfo(f"resources/{_coupled.FMU_FILES[comp]}", date_time=_ZIP_DATE)
-                info.compress_type = zipfile.ZIP_STORED
-                info.external_attr = 0o644 << 16
-                zf.writestr(info, fmus[comp].read_bytes())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+            zf.writestr(info, fmus[comp].read_bytes())
     return path

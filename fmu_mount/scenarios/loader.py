@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..physics import DESIGNS
 
-__all__ = ["KINDS", "Scenario", "ScenarioError", "load_scenario", "parse_scenario", "METRICS"]
+__all__ = ["KINDS", "Scenario", "ScenarioError", "load_scenario", "parse_scenario", "read_toml", "METRICS"]
 
 KINDS = ("sine_dwell", "sine", "step", "csv", "coupled")
 
@@ -69,6 +69,17 @@ def _at_least(n):
     return check
 
 
+def _between(lo, hi):
+    def check(v):
+        return None if lo <= v <= hi else f"must be between {lo} and {hi}"
+    return check
+
+
+# A run of more communication steps than this is refused (it would need ~1 GB per output column):
+# a typo such as duration_s = 2e9 fails at once instead of exhausting memory.
+MAX_STEPS = 100_000_000
+
+
 NUMBER, INT, STR, LIST, TABLE, BOOL = "number", "integer", "string", "list", "table", "boolean"
 REQUIRED = object()
 
@@ -93,11 +104,11 @@ EXCITATION = {
         "frequencies_hz": (LIST, None, None),
         "f_min_hz": (NUMBER, None, _positive),
         "f_max_hz": (NUMBER, None, _positive),
-        "points": (INT, 10, _at_least(1)),
+        "points": (INT, 10, _between(1, 10_000)),
         "spacing": (STR, "log", _one_of("log", "linear")),
-        "settle_cycles": (INT, 10, _at_least(0)),
+        "settle_cycles": (INT, 10, _between(0, 100_000)),
         "settle_min_s": (NUMBER, 0.0, _non_negative),
-        "measure_cycles": (INT, 5, _at_least(1)),
+        "measure_cycles": (INT, 5, _between(1, 100_000)),
     },
     "sine": {
         "amplitude_m": (NUMBER, REQUIRED, _positive),
@@ -351,8 +362,21 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir=".", default
         if not path.is_file():
             raise ScenarioError(source, "excitation.file", f"= {exc['file']!r}: no such file {str(path)!r}")
         exc["file"] = str(path)
-    # outputs
+    # run length in communication steps
     dt = solver["communication_step_s"]
+    if kind == "sine_dwell":
+        f_low = min(exc["frequencies_hz"]) if exc["frequencies_hz"] is not None else exc["f_min_hz"]
+        length = max((exc["settle_cycles"] + exc["measure_cycles"]) / f_low, exc["settle_min_s"]
+                     + exc["measure_cycles"] / f_low)
+        key = "excitation"
+    elif kind in ("sine", "step", "coupled"):
+        length, key = exc["duration_s"], "excitation.duration_s"
+    else:
+        length, key = 0.0, ""
+    if length / dt > MAX_STEPS:
+        raise ScenarioError(source, key, f"asks for {length / dt:.3g} communication steps of {dt!r} s; at most "
+                            f"{MAX_STEPS:.0e} are allowed")
+    # outputs
     if outputs["interval_s"] is None:
         outputs["interval_s"] = dt
     ratio = outputs["interval_s"] / dt
@@ -376,10 +400,10 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir=".", default
                     outputs=outputs, variants=tuple(variants), base_dir=Path(base_dir))
 
 
-def load_scenario(path) -> Scenario:
-    """Read and validate a scenario file; errors name the file and the key."""
+def read_toml(path, src: str | None = None) -> dict:
+    """Parse a TOML file; unreadable, non-UTF-8 or malformed files raise ScenarioError naming ``src``."""
     path = Path(path)
-    src = str(path)
+    src = str(path) if src is None else src
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
@@ -387,9 +411,14 @@ def load_scenario(path) -> Scenario:
     except OSError as exc:
         raise ScenarioError(src, "", f"cannot be read: {exc.strerror}") from None
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        return tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:
         raise ScenarioError(src, "", f"is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(src, "", f"is not valid TOML: {exc}") from None
-    return parse_scenario(data, src, base_dir=path.parent, default_name=path.stem)
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file; errors name the file and the key."""
+    path = Path(path)
+    return parse_scenario(read_toml(path), str(path), base_dir=path.parent, default_name=path.stem)

@@ -133,3 +133,17 @@ def test_sine_kind():
     with pytest.raises(ScenarioError, match="excitation.frequency_hz"):
         parse_scenario({"kind": "sine", "excitation": {"amplitude_m": 3e-4, "frequency_hz": 0.0,
                                                        "duration_s": 0.5}}, "s.toml")
+
+
+@pytest.mark.parametrize("excitation,key", [
+    ({"amplitude_m": 1e-3, "f_min_hz": 1.0, "f_max_hz": 50.0, "points": 2 ** 62}, "excitation.points"),
+    ({"amplitude_m": 1e-3, "frequencies_hz": [5.0], "settle_cycles": 10 ** 9}, "excitation.settle_cycles"),
+    ({"amplitude_m": 1e-3, "frequencies_hz": [1e-9]}, "excitation"),
+])
+def test_absurd_sizes_are_refused(excitation, key):
+    """Sizes that would exhaust memory or run for years (found by the fuzz test) are refused by name."""
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario({"kind": "sine_dwell", "excitation": excitation}, "big.toml")
+    assert info.value.key == key
+    with pytest.raises(ScenarioError, match="excitation.duration_s"):
+        parse_scenario({"kind": "step", "excitation": {"amplitude_m": 1e-3, "duration_s": 1e300}}, "big.toml")
