@@ -125,6 +125,12 @@ def _peak(f, y):
     return float(y[k]), float(f[k])
 
 
+def _peaks(mount):
+    """((peak |K*|, its frequency), (peak loss angle, its frequency)) on the fine grid of :func:`_fine`."""
+    f, K, ang = _fine(mount)
+    return _peak(f, K), _peak(f, ang)
+
+
 def _fine(mount, f_max=50.0):
     f = np.linspace(0.5, f_max, 2000)
     K = mount.dynamic_stiffness(f)
@@ -258,8 +264,7 @@ def _claims(runs):
     # Figs. 3, 4 (exact model, validated by the rig)
     for name, what, increasing in (("fig03_channel_area", "area", True), ("fig04_channel_length", "length", False)):
         cases = [c for c, _, _ in runs.scenarios[name].cases()]
-        peaks = [(_peak(*_fine(runs.mount(name, c))[:2]), _peak(_fine(runs.mount(name, c))[0],
-                  _fine(runs.mount(name, c))[2])) for c in cases]
+        peaks = [_peaks(runs.mount(name, c)) for c in cases]
         kp = [p[0][0] for p in peaks]
         kf = [p[0][1] for p in peaks]
         ap = [p[1][0] for p in peaks]
@@ -288,9 +293,9 @@ def _claims(runs):
         "close, not equal: K22 neglects C_L and B_r (B_r w = 31 kN/m at 50 Hz); the printed eq. (15) "
         "cannot be evaluated as a check (dimensionally inconsistent)")
     # Fig. 9 groups (exact model on a fine grid; the rig validates it)
-    pk = {d: _peak(*_fine(HydraulicMount.from_design(d, law="paper"))[:2]) for d in DESIGNS}
-    pa = {d: _peak(_fine(HydraulicMount.from_design(d, law="paper"))[0],
-                   _fine(HydraulicMount.from_design(d, law="paper"))[2]) for d in DESIGNS}
+    both = {d: _peaks(HydraulicMount.from_design(d, law="paper")) for d in DESIGNS}
+    pk = {d: v[0] for d, v in both.items()}
+    pa = {d: v[1] for d, v in both.items()}
     dk9, da9 = _rig_deviation(runs, "fig09_designs")
     rig = f" (rig within {dk9:.2%} / {da9:.2f} deg of exact)"
     ok = pk["C6"][1] > pk["C1"][1] and pk["C6"][0] > pk["C1"][0] and pa["C6"][0] > pa["C1"][0]
