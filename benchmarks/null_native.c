@@ -1,18 +1,18 @@
 /* A do-nothing native FMU model: the interface of a real FMU (its variable table, without the Model
- * Exchange states), no equations.  benchmarks/bench.py builds it over the same FMI 2.0 plumbing as the
- * real native FMUs (fmu_mount/native/fmi2), so a step through a host costs only the plumbing of the same
+ * Exchange states), no equations.  benchmarks/bench.py builds it over the same core and FMI 2.0 adapter as the
+ * real native FMUs (fmu_mount/native/core, fmi2), so a step through a host costs only the plumbing of the same
  * interface: the denominator of the native benchmark ratios, as benchmarks/null_slave.py is for pythonfmu. */
 #include "model.h"
 
-fmi2Status model_check(ModelInstance *m) { (void)m; return fmi2OK; }
-fmi2Status model_initialize(ModelInstance *m) { (void)m; return fmi2OK; }
-void model_input_changed(ModelInstance *m, fmi2ValueReference vr) { (void)m, (void)vr; }
+ModelStatus model_check(ModelInstance *m) { (void)m; return MODEL_OK; }
+ModelStatus model_initialize(ModelInstance *m) { (void)m; return MODEL_OK; }
+void model_input_changed(ModelInstance *m, ValueReference vr) { (void)m, (void)vr; }
 void model_outputs(ModelInstance *m) { (void)m; }
-fmi2Status model_derivatives(ModelInstance *m, const double *x, double *dx) {
+ModelStatus model_derivatives(ModelInstance *m, const double *x, double *dx) {
     (void)m, (void)x, (void)dx;
-    return fmi2OK;
+    return MODEL_OK;
 }
-fmi2Status model_do_step(ModelInstance *m, double t, double h) {
+ModelStatus model_do_step(ModelInstance *m, double t, double h) {
     (void)m, (void)t, (void)h;
-    return fmi2OK;
+    return MODEL_OK;
 }

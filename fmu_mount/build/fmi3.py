@@ -3,9 +3,9 @@
 The binary is compiled from
 
 * the model file (``models/<stem>.c``: the equations, the one place they are written),
-* the FMI 2.0 plumbing (``fmi2/fmi2.c``), unchanged, through ``fmi3/fmi2_inner.c``, which renames its
-  entry points (``fmi3/fmi2_inner.h``) so the FMI 3.0 binary exports no fmi2 symbol,
-* the FMI 3.0 plumbing (``fmi3/fmi3.c``), every fmi3 function over the FMI 2.0 one,
+* the version-neutral core (``core/instance.c``: every rule of an FMU), as in the FMI 2.0 build,
+* the FMI 3.0 adapter (``fmi3/fmi3.c``), every fmi3 function over the core (the FMI 2.0 build has
+  ``fmi2/fmi2.c`` in its place),
 
 with ``config.h`` of the FMI 2.0 build (:func:`fmu_mount.build.native.config_header`) and
 ``fmi3_config.h`` (:func:`config_header`), both from the variable table.  ``modelDescription.xml``
@@ -50,14 +50,13 @@ import struct
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from ..native import HERE
 from .common import BuildError, unit_definitions
-from .native import (DEFAULT_PLATFORMS, DERIVATIVE_UNITS, _fmi_headers, _guid, _slave_class, native_sources,
+from .native import (DEFAULT_PLATFORMS, DERIVATIVE_UNITS, _guid, _slave_class, native_sources,
                      pack_fmu, table)
 from .native import config_header as fmi2_config_header
 
 __all__ = ["ARRAYS", "DISPLAY_UNITS", "Array", "time_vr", "arrays_of", "model_description", "config_header",
-           "FMI3_DIR", "FMI3_PLATFORM", "FMI3_TUPLES", "build_fmi3_fmu", "build_description", "fmi3_binaries",
+           "FMI3_PLATFORM", "FMI3_TUPLES", "build_fmi3_fmu", "build_description", "fmi3_binaries",
            "fmi3_sources"]
 
 # unit -> ((display unit, factor), ...): value in the display unit = factor * SI value
@@ -265,7 +264,7 @@ def model_description(model: str, rows, *, guid: str, description: str, unit_def
 
 
 def config_header(model: str, rows) -> str:
-    """``fmi3_config.h``: what fmu_mount/native/fmi3/fmi3.c needs beyond the FMI 2.0 config.h."""
+    """``fmi3_config.h``: what fmu_mount/native/fmi3/fmi3.c needs beyond config.h (the same as the FMI 2.0 build's)."""
     arrays = arrays_of(model, rows)
     s = _structure(model, rows)
     dependents = [u for key in ("outputs", "derivatives") for u in s[key] if u[1] is not None]
@@ -287,7 +286,7 @@ def config_header(model: str, rows) -> str:
     lines.append("static const Fmi3Array FMI3_ARRAYS[] = {")
     lines += entries or ["    {0u, 0, 0} /* none */"]
     lines.append("};")
-    lines.append("static const fmi2ValueReference FMI3_ARRAY_ELEMENTS[] = {"
+    lines.append("static const ValueReference FMI3_ARRAY_ELEMENTS[] = {"
                  + (", ".join(f"{e}u" for e in elements) or "0u") + "};")
     independents, kinds, entries, first = [], [], [], 0
     for vr, deps, ks in dependents:
@@ -304,7 +303,6 @@ def config_header(model: str, rows) -> str:
     lines += ["", "#endif", ""]
     return "\n".join(lines)
 
-FMI3_DIR = HERE / "fmi3"
 FMI3_PLATFORM = "x86_64-linux"  # FMI 3.0 platform tuple of the binary built with the C compiler on PATH
 # --platforms name (the FMI 2.0 folder, fmu_mount.toolchain.PLATFORMS) -> FMI 3.0 platform tuples,
 # each with the Mach-O architecture of its slice (darwin64 is built as one universal binary; FMI 3.0
@@ -312,8 +310,6 @@ FMI3_PLATFORM = "x86_64-linux"  # FMI 3.0 platform tuple of the binary built wit
 FMI3_TUPLES = {"linux64": (("x86_64-linux", None),), "win64": (("x86_64-windows", None),),
                "darwin64": (("x86_64-darwin", "x86_64"), ("aarch64-darwin", "arm64"))}
 _MACHO_CPU = {"x86_64": 0x01000007, "arm64": 0x0100000C}
-FMI3_HEADERS = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
-FMI3_FILES = ("fmi3.c", "fmi2_inner.h", "fmi2_inner.c")
 
 
 def build_description(model: str, c_files) -> bytes:
@@ -361,12 +357,8 @@ def build_fmi3_fmu(model: str, out_dir, *, stem: str | None = None, start_values
 def fmi3_sources(model: str, start_values: dict | None = None, extra_description: str = ""):
     """(sources, C files, modelDescription.xml) of the FMI 3.0 native FMU of ``model``: what ``sources/``
     of the FMU holds (the generated headers included; the fuzz harnesses compile it too)."""
-    sources, c_files, file_stem = native_sources(model)
+    sources, c_files, file_stem = native_sources(model, version=3)
     rows = table(model, start_values)
-    headers = _fmi_headers()
-    sources.update({name: (headers / name).read_bytes() for name in FMI3_HEADERS})
-    sources.update({name: (FMI3_DIR / name).read_bytes() for name in FMI3_FILES})
-    c_files = ["fmi3.c", "fmi2_inner.c"] + [f for f in c_files if f != "fmi2.c"]  # fmi2.c via fmi2_inner.c
     slave = _slave_class(model)
     de = slave.default_experiment
     description = (slave.description + " " + extra_description).strip() + (

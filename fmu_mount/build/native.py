@@ -8,8 +8,9 @@ For a model with a C model file (:data:`fmu_mount.native.MODEL_FILES`):
    Exchange states' ``nominal`` s and the ``der(...)`` variables) and the C header ``config.h``
    (:func:`config_header`: ``VR_<name>`` per variable, the table of start values and allowed ranges
    the plumbing checks, the states' nominals and derivative value references);
-2. ``sources/`` gets the FMI 2.0 headers (fmpy's copies), the plumbing (``fmi2/``), the model
-   files and ``config.h``; the binary is compiled from exactly these files;
+2. ``sources/`` gets the FMI 2.0 headers (fmpy's copies), the version-neutral core (``core/``), the
+   FMI 2.0 adapter (``fmi2/fmi2.c``), the model files and ``config.h``; the binary is compiled from
+   exactly these files;
 3. the zip is written deterministically (sorted entries, fixed time stamps), validated by
    :func:`fmu_mount.build.common.check_fmu`, and gets its reference result like the pythonfmu FMUs.
 
@@ -25,7 +26,8 @@ import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from ..native import COMMON_DIR, MODEL_COMMON, MODEL_FILES, MODELS_DIR, PLUMBING_DIR, needs_completed_integrator_step
+from ..native import (ADAPTERS, COMMON_DIR, CORE_DIR, CORE_FILES, MODEL_COMMON, MODEL_FILES, MODELS_DIR,
+                      needs_completed_integrator_step)
 from ..toolchain import PLATFORMS, ToolchainError, compile_c
 from .common import NATIVE_GENERATION_TOOL, BuildError, unit_definitions, write_zip
 
@@ -33,8 +35,6 @@ __all__ = ["c_name", "table", "model_description", "config_header", "build_nativ
            "fmi2_sources", "DEFAULT_PLATFORMS", "native_sources", "pack_fmu", "fmi2_binaries"]
 
 DEFAULT_PLATFORMS = ("linux64",)
-FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
-PLUMBING_FILES = ("model.h", "fmi2.c")
 # Units of the Model Exchange derivatives that no physics parameter has (physics.UNITS lists the rest).
 DERIVATIVE_UNITS = {"m3/s2": {"m": 3, "s": -2}, "m/s3": {"m": 1, "s": -3}, "N/s2": {"kg": 1, "m": 1, "s": -4}}
 
@@ -198,8 +198,8 @@ def config_header(model: str, rows, guid: str, stem: str | None = None) -> str:
     lines += [f"#define {name} {_c_double(value)}" for name, value in model_constants(model, physics).items()]
     lines += [f"#define VR_{c_name(r.name)} {i}u" for i, r in enumerate(rows)]
     lines += [f'#include "{stem}.h"', "#endif", "",
-              "/* the tables: included a second time by fmi2.c alone, after model.h */",
-              "#if defined(FMI2_PLUMBING_TABLES) && !defined(FMU_CONFIG_TABLES)", "#define FMU_CONFIG_TABLES",
+              "/* the tables: included a second time by the core (instance.c) alone, after model.h */",
+              "#if defined(MODEL_CORE_TABLES) && !defined(FMU_CONFIG_TABLES)", "#define FMU_CONFIG_TABLES",
               "static const VariableInfo VARIABLES[NV] = {"]
     types = {"Real": "r", "Integer": "i", "Boolean": "b", "String": "s"}
     for r in rows:
@@ -218,7 +218,7 @@ def config_header(model: str, rows, guid: str, stem: str | None = None) -> str:
         lines.append("const double model_nominals[NX_ALLOC] = {" + ", ".join(_c_double(s.nominal) for s in states)
                      + "};")
         ders = {r.derivative_of: vr[r.name] for r in rows if r.derivative_of is not None}
-        lines.append("static const fmi2ValueReference DERIVATIVE_VRS[NX_ALLOC] = {"
+        lines.append("static const ValueReference DERIVATIVE_VRS[NX_ALLOC] = {"
                      + ", ".join(f"{ders[s.name]}u" for s in states) + "};")
     else:
         lines.append("const double model_nominals[NX_ALLOC] = {1.0};")
@@ -241,21 +241,23 @@ def _guid(model: str, rows, sources: dict) -> str:
     return "{" + f"{d[:8]}-{d[8:12]}-{d[12:16]}-{d[16:20]}-{d[20:32]}" + "}"
 
 
-def native_sources(model: str, model_file: Path | None = None) -> tuple[dict, list, str]:
-    """(sources, C files, model file stem) of the FMI 2.0 native FMU of ``model``: the FMI 2.0 headers,
-    the plumbing, the model file and the shared files of common/ it uses (name -> bytes) and the files
-    to compile.  The FMI 3.0 build (:mod:`fmu_mount.build.fmi3`) starts from the same set."""
+def native_sources(model: str, model_file: Path | None = None, version: int = 2) -> tuple[dict, list, str]:
+    """(sources, C files, model file stem) of the native FMU of ``model`` for FMI ``version`` (2 or 3): the
+    standard's headers, the core, the version's adapter, the model file and the shared files of common/ it
+    uses (name -> bytes) and the files to compile.  The generated headers are the builds' own."""
     if model not in MODEL_FILES and model_file is None:
         raise BuildError(f"{model}: no native model file yet (have: {', '.join(MODEL_FILES)})")
     model_dir, file_stem = (MODELS_DIR, MODEL_FILES[model]) if model_file is None else \
         (Path(model_file).parent, Path(model_file).stem)
-    sources = {name: (_fmi_headers() / name).read_bytes() for name in FMI_HEADERS}
-    sources.update({name: (PLUMBING_DIR / name).read_bytes() for name in PLUMBING_FILES})
+    adapter_dir, adapter, headers = ADAPTERS[version]
+    sources = {name: (_fmi_headers() / name).read_bytes() for name in headers}
+    sources.update({name: (CORE_DIR / name).read_bytes() for name in CORE_FILES})
+    sources[adapter] = (adapter_dir / adapter).read_bytes()
     for ext in (".h", ".c"):
         sources[file_stem + ext] = (model_dir / (file_stem + ext)).read_bytes()
     common = MODEL_COMMON.get(model, ()) if model_file is None else ()
     sources.update({name: (COMMON_DIR / name).read_bytes() for name in common})
-    c_files = ["fmi2.c", file_stem + ".c"] + [name for name in common if name.endswith(".c")]
+    c_files = [adapter, "instance.c", file_stem + ".c"] + [name for name in common if name.endswith(".c")]
     return sources, c_files, file_stem
 
 

@@ -1,8 +1,9 @@
 /* Hostile-input harness of the native FMUs (issue 21): FMI 2.0 (FMI_VERSION 2) or FMI 3.0 (3) call
  * scripts of one model, with serialize-mutate-deserialize and set-state operations.
  *
- * Built by tests/fuzz/harness.py from the FMU's own sources (the plumbing is #included, so the harness
- * can recompute a state's checksum with the plumbing's own function and read its variable table):
+ * Built by tests/fuzz/harness.py from the FMU's own sources (the core, instance.c, is #included, so the
+ * harness can recompute a state's checksum with the core's own function and read its variable table;
+ * the FMI adapter is compiled beside it, as in the FMU):
  *   - with clang -fsanitize=fuzzer,address,undefined (-DFUZZ_LIBFUZZER): a libFuzzer target, `make fuzz`;
  *   - with gcc or clang -fsanitize=address,undefined: a program,
  *       fuzz_fmu run FILE...        replay scripts (the seed corpus, a crash file),
@@ -13,12 +14,12 @@
  * Every problem the sanitizers see aborts; so does a broken promise of the FMU (CHECK): an output
  * read with OK that is not finite, a refused call (step, set, state) that changed the serialized state.
  */
+#include "instance.c" /* the core, as in the FMU */
 #if FMI_VERSION == 3
-#include "fmi2_inner.c" /* the FMI 2.0 plumbing under its inner names, as in an FMI 3.0 binary */
 #include "fmi3Functions.h"
 #include "fmi3_config.h"
 #else
-#include "fmi2.c"
+#include "fmi2Functions.h"
 #endif
 
 #include <stdint.h>

@@ -31,20 +31,18 @@ INSTALL = "apt-get install -y clang (libFuzzer) / gcc (sanitizers: Debian's gcc 
 
 def write_sources(model: str, version: int, folder: Path) -> list:
     """The FMU's sources (as in its ``sources/``, generated headers included) in ``folder``; the C files
-    the harness is compiled with (the plumbing's own file is #included by the harness)."""
+    the harness is compiled with (the core's own file, instance.c, is #included by the harness)."""
     from fmu_mount.build.native import fmi2_sources
     from fmu_mount.build.fmi3 import fmi3_sources
 
     if version == 2:
         sources, c_files, _, _ = fmi2_sources(model)
-        included = "fmi2.c"
     else:
         sources, c_files, _ = fmi3_sources(model)
-        included = "fmi2_inner.c"
     folder.mkdir(parents=True, exist_ok=True)
     for name, data in sources.items():
         (folder / name).write_bytes(data)
-    return [folder / name for name in c_files if name != included]
+    return [folder / name for name in c_files if name != "instance.c"]
 
 
 def build(model: str, version: int, out: Path, cc: str, *, libfuzzer: bool = False) -> Path:

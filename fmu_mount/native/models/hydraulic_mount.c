@@ -1,5 +1,5 @@
-/* HydraulicMount in C: the n-channel hydraulic mount of fmu_mount/physics/mount.py over the FMI 2.0
- * plumbing (fmi2/fmi2.c).  The same equations (see mount.py's docstring for their derivation, and
+/* HydraulicMount in C: the n-channel hydraulic mount of fmu_mount/physics/mount.py over the native FMUs'
+ * version-neutral core (core/instance.c).  The same equations (see mount.py's docstring for their derivation, and
  * COMMON contract 1 for the amplitude-dependent terms):
  *
  *   p1_lin = (A_p x - V)/C_u,   p2 = V/C_L (0 for C_L = inf),   p_min = p_vapour - p_atm
@@ -47,11 +47,11 @@
 #define S_QD 5
 #define S_VD 6
 
-static const fmi2ValueReference AREA[MOUNT_N_MAX] = {VR_channel_1_area, VR_channel_2_area, VR_channel_3_area,
+static const ValueReference AREA[MOUNT_N_MAX] = {VR_channel_1_area, VR_channel_2_area, VR_channel_3_area,
                                                      VR_channel_4_area};
-static const fmi2ValueReference LENGTH[MOUNT_N_MAX] = {VR_channel_1_length, VR_channel_2_length,
+static const ValueReference LENGTH[MOUNT_N_MAX] = {VR_channel_1_length, VR_channel_2_length,
                                                        VR_channel_3_length, VR_channel_4_length};
-static const fmi2ValueReference Q_OUT[MOUNT_N_MAX] = {VR_q_channel_1, VR_q_channel_2, VR_q_channel_3,
+static const ValueReference Q_OUT[MOUNT_N_MAX] = {VR_q_channel_1, VR_q_channel_2, VR_q_channel_3,
                                                       VR_q_channel_4};
 
 #if NX != NS
@@ -61,16 +61,16 @@ static const fmi2ValueReference Q_OUT[MOUNT_N_MAX] = {VR_q_channel_1, VR_q_chann
 static void pressures(const ModelData *d, const double *y, double x, double *p1, double *s, double *p2);
 
 /* ------------------------------------------------------------------ parameters */
-fmi2Status model_check(ModelInstance *m) {
+ModelStatus model_check(ModelInstance *m) {
 #ifdef VR_p_vapour
     if (!(m->v.r[VR_p_vapour] < m->v.r[VR_p_atm])) {
         model_error(m, "parameter 'p_vapour' = %.17g Pa is invalid: allowed is a number < p_atm = %.17g Pa",
                     m->v.r[VR_p_vapour], m->v.r[VR_p_atm]);
-        return fmi2Error;
+        return MODEL_ERROR;
     }
 #endif
     (void)m;
-    return fmi2OK;
+    return MODEL_OK;
 }
 
 static void derive(ModelInstance *m) {
@@ -118,7 +118,7 @@ static void derive(ModelInstance *m) {
     d->turbulence = d->blasius || K > 0.0;
 }
 
-fmi2Status model_initialize(ModelInstance *m) {
+ModelStatus model_initialize(ModelInstance *m) {
     ModelData *d = &m->v.d;
     derive(m);
     d->x_now = m->v.r[VR_x];
@@ -132,10 +132,10 @@ fmi2Status model_initialize(ModelInstance *m) {
     pressures(d, m->v.x, d->x_now, &p1, &s, &p2);
     d->p1_min = p1;
     d->warned_p1 = d->warned_re = 0;
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-void model_input_changed(ModelInstance *m, fmi2ValueReference vr) {
+void model_input_changed(ModelInstance *m, ValueReference vr) {
     if (vr == VR_x) m->v.d.x_now = m->v.r[VR_x];
 }
 
@@ -218,7 +218,7 @@ static void observe(ModelInstance *m, const double *y, double x, double t) {
     pressures(d, y, x, &p1, &s, &p2);
     if (p1 < d->p1_min) d->p1_min = p1;
     if (!d->warned_p1 && !d->cavitation && d->p1_min < d->p1_limit) {
-        model_log(m, fmi2Warning, "at t = %.10g s the run leaves the model's validity: p1 = %.6g Pa is below "
+        model_log(m, MODEL_WARNING, "at t = %.10g s the run leaves the model's validity: p1 = %.6g Pa is below "
                   "p_vapour - p_atm = %.6g Pa with cavitation = off: the absolute pressure would be below the vapour "
                   "pressure (cavitation = on models the limit); logged once per instance", t, d->p1_min, d->p1_limit);
         d->warned_p1 = 1;
@@ -226,7 +226,7 @@ static void observe(ModelInstance *m, const double *y, double x, double t) {
     if (!d->warned_re && !d->turbulence) {
         double re = reynolds_max(d, y);
         if (re > RE_LAMINAR) {
-            model_log(m, fmi2Warning, "at t = %.10g s the run leaves the model's validity: Re_channel_max = %.6g is "
+            model_log(m, MODEL_WARNING, "at t = %.10g s the run leaves the model's validity: Re_channel_max = %.6g is "
                       "above %g, the end of laminar channel flow, with a laminar resistance law and "
                       "channel_loss_coefficient = 0 (resistance_law = blasius models turbulent friction, "
                       "channel_loss_coefficient > 0 entrance and exit losses); logged once per instance", t, re,
@@ -254,7 +254,7 @@ static void outputs(const ModelData *d, const double *y, double x, double v, dou
 }
 
 static double x_used(const ModelInstance *m) {
-    return m->type == fmi2CoSimulation ? m->v.d.x_now : m->v.r[VR_x];
+    return m->type == MODEL_COSIMULATION ? m->v.d.x_now : m->v.r[VR_x];
 }
 
 void model_outputs(ModelInstance *m) {
@@ -273,15 +273,15 @@ void model_outputs(ModelInstance *m) {
     r[VR_V] = m->v.x[0];
 }
 
-fmi2Status model_derivatives(ModelInstance *m, const double *x, double *dx) {
+ModelStatus model_derivatives(ModelInstance *m, const double *x, double *dx) {
     rhs(&m->v.d, x, x_used(m), dx);
     for (int k = 0; k < NS; k++)
         if (!isfinite(dx[k])) {
             model_error(m, "the derivatives are not finite at t = %.17g s (x = %.17g m): check the states and "
                         "inputs", m->v.time, x_used(m));
-            return fmi2Discard;
+            return MODEL_DISCARD;
         }
-    return fmi2OK;
+    return MODEL_OK;
 }
 
 /* ------------------------------------------------------------------ Co-Simulation */
@@ -303,10 +303,10 @@ static void advance(const ModelInstance *m, const double *z, double *y, long n_s
     model_rk4(rhs_held, &hold, NS, y, n_sub, h);
 }
 
-fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
+ModelStatus model_do_step(ModelInstance *m, double t, double dt) {
     ModelData *d = &m->v.d;
     long n_sub = model_step_substeps(m, t, dt, d->internal_step);
-    if (n_sub == 0) return fmi2Discard;
+    if (n_sub == 0) return MODEL_DISCARD;
     double x0 = d->x_now, v = m->v.r[VR_v], y[NS];
     double scratch[NS * (NS + 2)];  /* a new step map, committed with the step only */
     const double *G = NULL;
@@ -328,17 +328,15 @@ fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
     int finite = isfinite(x_new);
     for (int i = 0; i < NS; i++) finite = finite && isfinite(y[i]) && fabs(y[i]) < 1e300;
     for (int i = 0; i < 10; i++) finite = finite && isfinite(out[i]) && fabs(out[i]) < 1e300;
-    if (!finite) {
-        model_error(m, "fmi2DoStep(%.17g, %.17g) refused (fmi2Discard); state, time and outputs stay at t = %.17g "
-                    "s: the state or the outputs would not be finite after the step (inputs x = %.17g m, v = %.17g "
-                    "m/s): check the inputs and internal_step = %.17g s", t, dt, t, x0, v, d->internal_step);
-        return fmi2Discard;
-    }
+    if (!finite)
+        return model_refuse_step(m, t, dt, "the state or the outputs would not be finite after the step (inputs x = "
+                                 "%.17g m, v = %.17g m/s): check the inputs and internal_step = %.17g s", x0, v,
+                                 d->internal_step);
     memcpy(m->v.x, y, sizeof y);
     d->x_now = x_new;
     if (G) model_keep_step_map(G, scratch, &d->G[0][0], &d->G_dt, dt, NS, NS + 2);
     observe(m, y, x_new, t + dt);
-    return fmi2OK;
+    return MODEL_OK;
 }
 
 /* ------------------------------------------------------------------ FMU state */
@@ -350,26 +348,26 @@ void model_save_extra(const ModelInstance *m, double extra[MODEL_STATE_EXTRA]) {
     extra[4] = m->v.d.warned_re;
 }
 
-fmi2Status model_restore_extra(ModelInstance *m, const double extra[MODEL_STATE_EXTRA]) {
+ModelStatus model_restore_extra(ModelInstance *m, const double extra[MODEL_STATE_EXTRA]) {
     ModelData *d = &m->v.d;
     /* the validity record: a running minimum of p1 (finite, Pa) and two once-per-cause flags (0 or 1) */
     if (!isfinite(extra[2])) {
         model_error(m, "FMU state: field 'p1_min' = %.17g Pa is invalid: allowed is a finite pressure", extra[2]);
-        return fmi2Error;
+        return MODEL_ERROR;
     }
     for (int k = 3; k < 5; k++) {
         if (extra[k] != 0.0 && extra[k] != 1.0) {
             model_error(m, "FMU state: field '%s' = %.17g is invalid: allowed is 0 or 1", k == 3 ? "warned_p1" :
                         "warned_re", extra[k]);
-            return fmi2Error;
+            return MODEL_ERROR;
         }
     }
-    fmi2Status status = model_restore_step_map(m, advance, NS, NS + 2, extra[1], d->internal_step, d->linear,
+    ModelStatus status = model_restore_step_map(m, advance, NS, NS + 2, extra[1], d->internal_step, d->linear,
                                                &d->G[0][0], &d->G_dt);
-    if (status != fmi2OK) return status;
+    if (status != MODEL_OK) return status;
     d->x_now = extra[0];
     d->p1_min = extra[2];
     d->warned_p1 = (int)extra[3];
     d->warned_re = (int)extra[4];
-    return fmi2OK;
+    return MODEL_OK;
 }

@@ -1,5 +1,5 @@
 /* Powertrain in C: a rigid powertrain (6 DOF, small motions about its centre of gravity) on up to four
- * mounts, over the FMI 2.0 plumbing (fmi2/fmi2.c).  Issue 19; the physics of the same system is
+ * mounts, over the version-neutral core (core/instance.c).  Issue 19; the physics of the same system is
  * fmu_mount/physics/powertrain.py (its frequency-domain solution is what the co-simulation is held to).
  *
  * Coordinates q = (x, y, z, theta_x, theta_y, theta_z) of the centre of gravity, vehicle axes (x forward,
@@ -47,8 +47,8 @@
      VR_mount_##k##_F, VR_mount_##k##_F_rate, VR_mount_##k##_x, VR_mount_##k##_v, \
      VR_mount_##k##_F_body_x, VR_mount_##k##_F_body_y, VR_mount_##k##_F_body_z}
 enum { S_POS = 0, S_K = 3, S_C = 6, S_HYD = 9, S_F = 10, S_FRATE = 11, S_X = 12, S_V = 13, S_FBODY = 14, S_N = 17 };
-static const fmi2ValueReference SLOT_VR[PT_N_MAX][S_N] = {SLOT(1), SLOT(2), SLOT(3), SLOT(4)};
-static const fmi2ValueReference STATE_VR[NS] = {VR_x, VR_y, VR_z, VR_theta_x, VR_theta_y, VR_theta_z,
+static const ValueReference SLOT_VR[PT_N_MAX][S_N] = {SLOT(1), SLOT(2), SLOT(3), SLOT(4)};
+static const ValueReference STATE_VR[NS] = {VR_x, VR_y, VR_z, VR_theta_x, VR_theta_y, VR_theta_z,
                                                 VR_v_x, VR_v_y, VR_v_z, VR_omega_x, VR_omega_y, VR_omega_z};
 
 static const double TWO_PI = 6.283185307179586;
@@ -80,7 +80,7 @@ static int cholesky3(double A[3][3], double L[3][3]) {
     return 1;
 }
 
-fmi2Status model_check(ModelInstance *m) {
+ModelStatus model_check(ModelInstance *m) {
     double J[3][3], L[3][3];
     inertia(m->v.r, J);
     const double margin = PT_INERTIA_MIN_RATIO * (J[0][0] + J[1][1] + J[2][2]);
@@ -92,12 +92,12 @@ fmi2Status model_check(ModelInstance *m) {
                     "definite with its smallest principal moment above %g times its trace: a rigid body's inertia "
                     "tensor about its centre of gravity must be", r[VR_inertia_xx], r[VR_inertia_xy],
                     r[VR_inertia_xz], r[VR_inertia_yy], r[VR_inertia_yz], r[VR_inertia_zz], PT_INERTIA_MIN_RATIO);
-        return fmi2Error;
+        return MODEL_ERROR;
     }
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-fmi2Status model_initialize(ModelInstance *m) {
+ModelStatus model_initialize(ModelInstance *m) {
     ModelData *d = &m->v.d;
     const double *r = m->v.r;
     const int *iv = m->v.i;
@@ -108,7 +108,7 @@ fmi2Status model_initialize(ModelInstance *m) {
     d->omega = TWO_PI * r[VR_torque_frequency];
     d->internal_step = r[VR_internal_step];
     for (int k = 0; k < d->n_mounts; k++) {
-        const fmi2ValueReference *s = SLOT_VR[k];
+        const ValueReference *s = SLOT_VR[k];
         const double rx = r[s[S_POS]], ry = r[s[S_POS + 1]], rz = r[s[S_POS + 2]];
         /* T = [I, -skew(r)]: d = u + theta x r; -skew(r) = [[0, rz, -ry], [-rz, 0, rx], [ry, -rx, 0]] */
         const double negskew[3][3] = {{0.0, rz, -ry}, {-rz, 0.0, rx}, {ry, -rx, 0.0}};
@@ -152,10 +152,10 @@ fmi2Status model_initialize(ModelInstance *m) {
         for (int j = 0; j < 3; j++) d->Minv[3 + i][3 + j] = Jinv[i][j];
     }
     memset(m->v.x, 0, sizeof m->v.x);
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-void model_input_changed(ModelInstance *m, fmi2ValueReference vr) {
+void model_input_changed(ModelInstance *m, ValueReference vr) {
     (void)m, (void)vr; /* the hold starts from the inputs' values at each step */
 }
 
@@ -189,7 +189,7 @@ void model_outputs(ModelInstance *m) {
     for (int i = 0; i < NS; i++) r[STATE_VR[i]] = y[i];
     r[VR_torque] = d->torque_amplitude * sin(d->omega * m->v.time);
     for (int k = 0; k < PT_N_MAX; k++) {
-        const fmi2ValueReference *s = SLOT_VR[k];
+        const ValueReference *s = SLOT_VR[k];
         double dq[3] = {0.0, 0.0, 0.0}, dv[3] = {0.0, 0.0, 0.0};
         if (k < d->n_mounts)
             for (int a = 0; a < 3; a++)
@@ -205,22 +205,22 @@ void model_outputs(ModelInstance *m) {
     }
 }
 
-fmi2Status model_derivatives(ModelInstance *m, const double *x, double *dx) {
+ModelStatus model_derivatives(ModelInstance *m, const double *x, double *dx) {
     double F[PT_N_MAX];
     inputs_now(m, F);
     rhs(&m->v.d, x, m->v.time, F, dx);
     for (int i = 0; i < NS; i++)
         if (!isfinite(dx[i])) {
             model_error(m, "the derivatives are not finite at t = %.17g s: check the states and inputs", m->v.time);
-            return fmi2Discard;
+            return MODEL_DISCARD;
         }
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
+ModelStatus model_do_step(ModelInstance *m, double t, double dt) {
     const ModelData *d = &m->v.d;
     long n_sub = model_step_substeps(m, t, dt, d->internal_step);
-    if (n_sub == 0) return fmi2Discard;
+    if (n_sub == 0) return MODEL_DISCARD;
     const double h = dt / (double)n_sub;
     double F0[PT_N_MAX], rate[PT_N_MAX], y[NS], k1[NS], k2[NS], k3[NS], k4[NS], tmp[NS], w[PT_N_MAX];
     inputs_now(m, F0);
@@ -248,5 +248,5 @@ fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
                                      "forces (inputs mount[k].F, F_rate) and internal_step = %.17g s",
                                      d->internal_step);
     memcpy(m->v.x, y, sizeof y);
-    return fmi2OK;
+    return MODEL_OK;
 }

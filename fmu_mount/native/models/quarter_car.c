@@ -1,5 +1,5 @@
-/* QuarterCar in C: engine, body and wheel of fmu_mount/physics/quarter_car.py over the FMI 2.0
- * plumbing (fmi2/fmi2.c).  The same equations (quarter_car.py's docstring derives them; F is the
+/* QuarterCar in C: engine, body and wheel of fmu_mount/physics/quarter_car.py over the native FMUs'
+ * version-neutral core (core/instance.c).  The same equations (quarter_car.py's docstring derives them; F is the
  * mount force, tension positive, g_eff = g in 'rest' mode and 0 in 'equilibrium' coordinates):
  *
  *   M_e x_e'' = F_exc - F                                             - M_e g_eff
@@ -32,14 +32,14 @@
 #endif
 
 /* the value references of the state outputs, in state order */
-static const fmi2ValueReference STATE_VR[NS] = {VR_x_e, VR_y_c, VR_z_w, VR_v_e, VR_v_c, VR_v_w};
+static const ValueReference STATE_VR[NS] = {VR_x_e, VR_y_c, VR_z_w, VR_v_e, VR_v_c, VR_v_w};
 
-fmi2Status model_check(ModelInstance *m) {
+ModelStatus model_check(ModelInstance *m) {
     (void)m; /* every parameter has its own range; no relation between them */
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-fmi2Status model_initialize(ModelInstance *m) {
+ModelStatus model_initialize(ModelInstance *m) {
     ModelData *d = &m->v.d;
     const double *r = m->v.r;
     d->M_e = r[VR_M_e];
@@ -53,10 +53,10 @@ fmi2Status model_initialize(ModelInstance *m) {
     d->internal_step = r[VR_internal_step];
     d->G_dt = 0.0;
     memset(m->v.x, 0, sizeof m->v.x);  /* QuarterCar.initial_state: zeros in both modes */
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-void model_input_changed(ModelInstance *m, fmi2ValueReference vr) {
+void model_input_changed(ModelInstance *m, ValueReference vr) {
     (void)m, (void)vr; /* the hold starts from the inputs' values at each step */
 }
 
@@ -91,14 +91,14 @@ void model_outputs(ModelInstance *m) {
     r[VR_v] = y[3] - y[4];
 }
 
-fmi2Status model_derivatives(ModelInstance *m, const double *x, double *dx) {
+ModelStatus model_derivatives(ModelInstance *m, const double *x, double *dx) {
     rhs_now(m, x, dx);
     for (int i = 0; i < NS; i++)
         if (!isfinite(dx[i])) {
             model_error(m, "the derivatives are not finite at t = %.17g s: check the states and inputs", m->v.time);
-            return fmi2Discard;
+            return MODEL_DISCARD;
         }
-    return fmi2OK;
+    return MODEL_OK;
 }
 
 /* The right-hand side with the inputs of z[6..11] = F, h, hdot, F_exc, F_rate, 1 held to first order:
@@ -122,11 +122,11 @@ static void advance(const ModelInstance *m, const double *z, double *y, long n_s
     model_rk4(rhs_held, &hold, NS, y, n_sub, h);
 }
 
-fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
+ModelStatus model_do_step(ModelInstance *m, double t, double dt) {
     ModelData *d = &m->v.d;
     const double *r = m->v.r;
     long n_sub = model_step_substeps(m, t, dt, d->internal_step);
-    if (n_sub == 0) return fmi2Discard;
+    if (n_sub == 0) return MODEL_DISCARD;
     const double z[12] = {m->v.x[0], m->v.x[1], m->v.x[2], m->v.x[3], m->v.x[4], m->v.x[5],
                           r[VR_F], r[VR_h], r[VR_hdot], r[VR_F_exc], r[VR_F_rate], 1.0};
     const double *u = z + 6, *rate = z + 10;
@@ -148,7 +148,7 @@ fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
                                  d->internal_step);
     memcpy(m->v.x, y, sizeof y);
     model_keep_step_map(G, scratch, &d->G[0][0], &d->G_dt, dt, NS, 12);
-    return fmi2OK;
+    return MODEL_OK;
 }
 
 /* ------------------------------------------------------------------ FMU state */
@@ -156,7 +156,7 @@ void model_save_extra(const ModelInstance *m, double extra[MODEL_STATE_EXTRA]) {
     extra[0] = m->v.d.G_dt;
 }
 
-fmi2Status model_restore_extra(ModelInstance *m, const double extra[MODEL_STATE_EXTRA]) {
+ModelStatus model_restore_extra(ModelInstance *m, const double extra[MODEL_STATE_EXTRA]) {
     ModelData *d = &m->v.d;
     return model_restore_step_map(m, advance, NS, 12, extra[0], d->internal_step, 1, &d->G[0][0], &d->G_dt);
 }

@@ -1,5 +1,5 @@
-/* RoadProfile in C: the harmonic ISO 8608 road of fmu_mount/physics/road.py over the FMI 2.0
- * plumbing (fmi2/fmi2.c), with the same profile for the same parameters (common/road.h: numpy's
+/* RoadProfile in C: the harmonic ISO 8608 road of fmu_mount/physics/road.py over the native FMUs'
+ * version-neutral core (core/instance.c), with the same profile for the same parameters (common/road.h: numpy's
  * phases bit for bit, the sums to rounding).
  *
  * Time as the pythonfmu slave (road_profile_fmu.py): before the first step the outputs are the
@@ -10,7 +10,7 @@
  * value a function of k alone, so a restored FMU state gives a run's numbers bit for bit).
  *
  * The harmonics (4 N doubles) and the evaluator (4 N) live in ModelInstance.cache, rebuilt when the
- * parameters or the grid differ from the cache's (after fmi2Reset, or on a new grid).
+ * parameters or the grid differ from the cache's (after a reset, or on a new grid).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -50,19 +50,19 @@ static double class_value(const ModelInstance *m) {
     return p && m->v.s[VR_road_class][0] && !m->v.s[VR_road_class][1] ? CLASS_VALUES[p - CLASS_NAMES] : NAN;
 }
 
-fmi2Status model_check(ModelInstance *m) {
+ModelStatus model_check(ModelInstance *m) {
     const double *r = m->v.r;
     if (!(r[VR_n_max] > r[VR_n_min])) {
         model_error(m, "parameter 'n_max' = %.17g 1/m is invalid: allowed is a number > n_min = %.17g (in 1/m)",
                     r[VR_n_max], r[VR_n_min]);
-        return fmi2Error;
+        return MODEL_ERROR;
     }
     if ((r[VR_n_max] - r[VR_n_min]) * r[VR_length] > ROAD_MAX_HARMONICS) {
         model_error(m, "parameter 'length' = %.17g m is invalid: allowed is at most %.0f harmonics, (n_max - n_min) "
                     "* length <= %.0f", r[VR_length], ROAD_MAX_HARMONICS, ROAD_MAX_HARMONICS);
-        return fmi2Error;
+        return MODEL_ERROR;
     }
-    return fmi2OK;
+    return MODEL_OK;
 }
 
 /* the cache of the current parameters, (re)built if needed; NULL (logged) when out of memory */
@@ -96,7 +96,7 @@ static RoadCache *cache(ModelInstance *m) {
     return c;
 }
 
-fmi2Status model_initialize(ModelInstance *m) {
+ModelStatus model_initialize(ModelInstance *m) {
     ModelData *d = &m->v.d;
     const double *r = m->v.r;
     d->g0 = class_value(m);
@@ -109,10 +109,10 @@ fmi2Status model_initialize(ModelInstance *m) {
     d->tb = m->v.time;
     d->dt = 0.0;
     d->k = 0;
-    return cache(m) ? fmi2OK : fmi2Error;
+    return cache(m) ? MODEL_OK : MODEL_ERROR;
 }
 
-void model_input_changed(ModelInstance *m, fmi2ValueReference vr) {
+void model_input_changed(ModelInstance *m, ValueReference vr) {
     (void)m, (void)vr; /* no inputs */
 }
 
@@ -139,7 +139,7 @@ void model_save_extra(const ModelInstance *m, double extra[MODEL_STATE_EXTRA]) {
     extra[2] = (double)m->v.d.k;
 }
 
-fmi2Status model_restore_extra(ModelInstance *m, const double extra[MODEL_STATE_EXTRA]) {
+ModelStatus model_restore_extra(ModelInstance *m, const double extra[MODEL_STATE_EXTRA]) {
     ModelData *d = &m->v.d;
     double tb = extra[0], dt = extra[1], k = extra[2], t = m->v.time;
     const char *problem = NULL;
@@ -154,20 +154,20 @@ fmi2Status model_restore_extra(ModelInstance *m, const double extra[MODEL_STATE_
     if (problem) {
         model_error(m, "FMU state: fields 'tb' = %.17g s, 'dt' = %.17g s, 'k' = %.17g (the time grid) are invalid at "
                     "time %.17g s: allowed is %s", tb, dt, k, t, problem);
-        return fmi2Error;
+        return MODEL_ERROR;
     }
     d->tb = tb;
     d->dt = dt;
     d->k = (int64_t)k;
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-fmi2Status model_derivatives(ModelInstance *m, const double *x, double *dx) {
+ModelStatus model_derivatives(ModelInstance *m, const double *x, double *dx) {
     (void)m, (void)x, (void)dx;
-    return fmi2OK;
+    return MODEL_OK;
 }
 
-fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
+ModelStatus model_do_step(ModelInstance *m, double t, double dt) {
     ModelData *d = &m->v.d;
     if (d->k < K_MAX && model_same_step(dt, d->dt) &&
         fabs(t - (d->tb + (double)d->k * d->dt)) <= MODEL_SAME_STEP * fmax(fabs(t), d->dt)) {
@@ -177,5 +177,5 @@ fmi2Status model_do_step(ModelInstance *m, double t, double dt) {
         d->dt = dt;
         d->k = 1;
     }
-    return fmi2OK;
+    return MODEL_OK;
 }

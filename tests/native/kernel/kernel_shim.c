@@ -1,6 +1,6 @@
 /* Test-only: a native model's kernel for ctypes (tests/native/test_kernel.py).
  *
- * Compiled with the model file, the FMI 2.0 plumbing and the model's generated config.h into one
+ * Compiled with the model file, the core, the FMI 2.0 adapter and the generated config.h into one
  * shared library.  The instance is made and its parameters set through the FMI API (fmi2Instantiate
  * ... fmi2ExitInitializationMode); these functions then hand the test the instance's value and state
  * arrays and call the model's own functions of model.h directly. */
