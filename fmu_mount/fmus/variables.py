@@ -6,7 +6,7 @@ The same rows feed
   are the row numbers), the ``<ModelStructure>`` their builder completes, and ``docs/fmus.md``;
 * the native FMUs (:mod:`fmu_mount.build.native`): their ``modelDescription.xml``, and the generated
   C header with the value references, start values and the allowed range of every parameter, which
-  the C plumbing checks (``fmu_mount/native/fmi2/fmi2.c``).
+  the C core checks (``fmu_mount/native/core/instance.c``).
 
 A parameter row is made from its physics ``Spec`` (:func:`from_spec`): unit, default, description
 and allowed range come from ``fmu_mount.physics.parameters`` alone, so a parameter added there
