@@ -233,16 +233,6 @@ ModelStatus instance_refuse(ModelInstance *m, const char *fn, const char *why) {
     return MODEL_ERROR;
 }
 
-#define ME_ONLY(m, name)                                                                          \
-    if ((m)->type != MODEL_EXCHANGE) {                                                         \
-        model_error((m), "%s is a Model Exchange function; this instance is Co-Simulation", name); \
-        return MODEL_ERROR;                                                                         \
-    }
-#define CS_ONLY(m, name)                                                                          \
-    if ((m)->type != MODEL_COSIMULATION) {                                                          \
-        model_error((m), "%s is a Co-Simulation function; this instance is Model Exchange", name); \
-        return MODEL_ERROR;                                                                         \
-    }
 #define NEED_ARRAY(m, name, ptr, n)                                            \
     if ((n) > 0 && !(ptr)) {                                                   \
         model_error((m), "%s: a NULL array for %zu values", name, (size_t)(n)); \
@@ -568,7 +558,8 @@ static ModelStatus set_values(ModelInstance *m, const char *fn, char type, const
         refused |= set_problem(m, fn, type, vr[k], real ? real + k : NULL, integer ? integer + k : NULL,
                                text ? text[k] : NULL);
     if (refused) {
-        if (n > 1) model_error(m, "%s: none of the %zu values is set (a call with a refused value changes nothing)", fn, n);
+        if (n > 1)
+            model_error(m, "%s: none of the %zu values is set (a call with a refused value changes nothing)", fn, n);
         return MODEL_ERROR;
     }
     for (size_t k = 0; k < n; k++) {
@@ -778,7 +769,9 @@ static ModelStatus state_read(ModelInstance *m, const char *fn, const unsigned c
         } else if (info->type == 'i' || info->type == 'b') {
             int32_t value;
             take(bytes, &at, &value, 4);
-            if (info->type == 'b' ? (value != 0 && value != 1) : numeric_problem(info, (double)value, why, sizeof why)) {
+            int bad = info->type == 'b' ? (value != 0 && value != 1)
+                                        : numeric_problem(info, (double)value, why, sizeof why);
+            if (bad) {
                 model_error(m, "%s: field '%s' = %d is invalid: allowed is %s", fn, info->name, (int)value,
                             info->type == 'b' ? "0 or 1" : why);
                 status = MODEL_ERROR;
@@ -836,7 +829,8 @@ static ModelStatus state_read(ModelInstance *m, const char *fn, const unsigned c
         m->cache = tmp->cache;
         tmp->cache = NULL;
     }
-    if (status != MODEL_OK) model_error(m, "%s: the FMU state is refused (see above); the instance keeps its state", fn);
+    if (status != MODEL_OK)
+        model_error(m, "%s: the FMU state is refused (see above); the instance keeps its state", fn);
 #ifdef MODEL_HAS_CACHE
     model_free_cache(tmp);
 #endif
@@ -924,17 +918,20 @@ ModelStatus instance_deserialize(ModelInstance *m, const char *fn, const unsigne
 /* ------------------------------------------------------------------ Co-Simulation */
 ModelStatus instance_do_step(ModelInstance *m, const char *fn, double t, double h) {
     if (!allowed(m, fn, PHASE_STEP_COMPLETE)) return MODEL_ERROR;
-    CS_ONLY(m, fn);
+    if (m->type != MODEL_COSIMULATION) {
+        model_error(m, "%s is a Co-Simulation function; this instance is Model Exchange", fn);
+        return MODEL_ERROR;
+    }
     double t_now = m->v.time, tol = TIME_TOLERANCE * h + 1e-12 * fabs(t_now);
     if (!(isfinite(h) && h > 0.0))
-        return refuse_call(m, t, h, t_now, "communication step size %.17g s is invalid: allowed is a finite number > 0 s",
-                                 h);
+        return refuse_call(m, t, h, t_now, "communication step size %.17g s is invalid: allowed is a finite number > "
+                           "0 s", h);
     if (!(fabs(t - t_now) <= tol))
         return refuse_call(m, t, h, t_now, "currentCommunicationPoint %.17g s does not follow the last communication "
-                                 "point: expected %.17g s (tolerance %.3g s)", t, t_now, tol);
+                           "point: expected %.17g s (tolerance %.3g s)", t, t_now, tol);
     if (!(fabs(t_now + h) <= MODEL_TIME_MAX))
         return refuse_call(m, t, h, t_now, "the step would end at %.17g s, beyond |time| <= %.10g s", t_now + h,
-                                 MODEL_TIME_MAX);
+                           MODEL_TIME_MAX);
     ModelStatus status = model_do_step(m, t_now, h);
     if (status != MODEL_OK) return status > MODEL_DISCARD ? MODEL_ERROR : MODEL_DISCARD;
     m->v.time = t + h;
@@ -943,38 +940,42 @@ ModelStatus instance_do_step(ModelInstance *m, const char *fn, double t, double 
 }
 
 /* ------------------------------------------------------------------ Model Exchange */
-/* 1 if an array of n values (at p) matches the NX continuous states; otherwise logs and returns 0. */
-static int state_array(ModelInstance *m, const char *fn, size_t n, const void *p) {
-    if (n == (size_t)NX && (n == 0 || p)) return 1;
+/* 1 if the Model Exchange function fn may be called now (one of `phases`) on this instance and, for a
+ * function with an array of the continuous states (`array`), if its n values (at p) match the NX states;
+ * otherwise logs and returns 0. */
+static int me_allowed(ModelInstance *m, const char *fn, unsigned phases, int array, size_t n, const void *p) {
+    if (!allowed(m, fn, phases)) return 0;
+    if (m->type != MODEL_EXCHANGE) {
+        model_error(m, "%s is a Model Exchange function; this instance is Co-Simulation", fn);
+        return 0;
+    }
+    if (!array || (n == (size_t)NX && (n == 0 || p))) return 1;
     model_error(m, "%s: an array of %zu values, this FMU has %d continuous states", fn, n, NX);
     return 0;
 }
+#define NO_ARRAY 0, 0, NULL
 
 #define ME_PHASES (PHASE_EVENT | PHASE_CONTINUOUS_TIME | PHASE_TERMINATED | PHASE_ERROR)
 
 ModelStatus instance_enter_event_mode(ModelInstance *m, const char *fn) {
-    if (!allowed(m, fn, PHASE_EVENT | PHASE_CONTINUOUS_TIME)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
+    if (!me_allowed(m, fn, PHASE_EVENT | PHASE_CONTINUOUS_TIME, NO_ARRAY)) return MODEL_ERROR;
     m->v.phase = PHASE_EVENT;
     return MODEL_OK;
 }
 
 ModelStatus instance_update_discrete_states(ModelInstance *m, const char *fn) {
-    if (!allowed(m, fn, PHASE_EVENT)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
+    if (!me_allowed(m, fn, PHASE_EVENT, NO_ARRAY)) return MODEL_ERROR;
     return MODEL_OK;
 }
 
 ModelStatus instance_enter_continuous_time_mode(ModelInstance *m, const char *fn) {
-    if (!allowed(m, fn, PHASE_EVENT)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
+    if (!me_allowed(m, fn, PHASE_EVENT, NO_ARRAY)) return MODEL_ERROR;
     m->v.phase = PHASE_CONTINUOUS_TIME;
     return MODEL_OK;
 }
 
 ModelStatus instance_completed_integrator_step(ModelInstance *m, const char *fn) {
-    if (!allowed(m, fn, PHASE_CONTINUOUS_TIME)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
+    if (!me_allowed(m, fn, PHASE_CONTINUOUS_TIME, NO_ARRAY)) return MODEL_ERROR;
 #ifdef MODEL_HAS_COMPLETED_STEP
     model_completed_integrator_step(m);
 #endif
@@ -982,8 +983,7 @@ ModelStatus instance_completed_integrator_step(ModelInstance *m, const char *fn)
 }
 
 ModelStatus instance_set_time(ModelInstance *m, const char *fn, double time) {
-    if (!allowed(m, fn, PHASE_EVENT | PHASE_CONTINUOUS_TIME)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
+    if (!me_allowed(m, fn, PHASE_EVENT | PHASE_CONTINUOUS_TIME, NO_ARRAY)) return MODEL_ERROR;
     if (!(fabs(time) <= MODEL_TIME_MAX)) {
         model_error(m, "%s: time %.17g s is invalid: allowed is a finite number with |time| <= %.10g s", fn, time,
                     MODEL_TIME_MAX);
@@ -995,9 +995,7 @@ ModelStatus instance_set_time(ModelInstance *m, const char *fn, double time) {
 }
 
 ModelStatus instance_set_states(ModelInstance *m, const char *fn, const double x[], size_t n) {
-    if (!allowed(m, fn, PHASE_CONTINUOUS_TIME)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
-    if (!state_array(m, fn, n, x)) return MODEL_ERROR;
+    if (!me_allowed(m, fn, PHASE_CONTINUOUS_TIME, 1, n, x)) return MODEL_ERROR;
     for (size_t k = 0; k < n; k++)
         if (!isfinite(x[k])) {
             model_error(m, "%s: state %zu = %.17g is invalid: allowed is a finite number; the states are kept", fn, k,
@@ -1010,9 +1008,7 @@ ModelStatus instance_set_states(ModelInstance *m, const char *fn, const double x
 }
 
 ModelStatus instance_get_derivatives(ModelInstance *m, const char *fn, double dx[], size_t n) {
-    if (!allowed(m, fn, ME_PHASES)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
-    if (!state_array(m, fn, n, dx)) return MODEL_ERROR;
+    if (!me_allowed(m, fn, ME_PHASES, 1, n, dx)) return MODEL_ERROR;
 #if NX > 0
     return model_derivatives(m, m->v.x, dx);
 #else
@@ -1021,8 +1017,7 @@ ModelStatus instance_get_derivatives(ModelInstance *m, const char *fn, double dx
 }
 
 ModelStatus instance_get_event_indicators(ModelInstance *m, const char *fn, size_t n) {
-    if (!allowed(m, fn, ME_PHASES)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
+    if (!me_allowed(m, fn, ME_PHASES, NO_ARRAY)) return MODEL_ERROR;
     if (n != 0) {
         model_error(m, "%s: %zu indicators asked, this FMU has none", fn, n);
         return MODEL_ERROR;
@@ -1031,17 +1026,13 @@ ModelStatus instance_get_event_indicators(ModelInstance *m, const char *fn, size
 }
 
 ModelStatus instance_get_states(ModelInstance *m, const char *fn, double x[], size_t n) {
-    if (!allowed(m, fn, ME_PHASES)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
-    if (!state_array(m, fn, n, x)) return MODEL_ERROR;
+    if (!me_allowed(m, fn, ME_PHASES, 1, n, x)) return MODEL_ERROR;
     for (size_t k = 0; k < n; k++) x[k] = m->v.x[k];
     return MODEL_OK;
 }
 
 ModelStatus instance_get_nominals(ModelInstance *m, const char *fn, double x[], size_t n) {
-    if (!allowed(m, fn, PHASE_INSTANTIATED | ME_PHASES)) return MODEL_ERROR;
-    ME_ONLY(m, fn);
-    if (!state_array(m, fn, n, x)) return MODEL_ERROR;
+    if (!me_allowed(m, fn, PHASE_INSTANTIATED | ME_PHASES, 1, n, x)) return MODEL_ERROR;
     for (size_t k = 0; k < n; k++) x[k] = model_nominals[k];
     return MODEL_OK;
 }
