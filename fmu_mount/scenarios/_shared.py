@@ -1,5 +1,5 @@
 """What the scenario runners and the SSP writer share: the FMUs' variables, the parameter check against
-them, publishing a finished run and the xs:double text (one module below all of them, so none imports
+them, a mount's FMU parameters, publishing a finished run and the xs:double text (one module below all of them, so none imports
 another's internals)."""
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ import os
 from pathlib import Path
 
 from ..cosim.fmi3_instance import fmi2_type
-from .loader import ScenarioError
+from ..physics import design_flat_values, geometry_flat_values
+from .loader import Scenario, ScenarioError
 
-__all__ = ["model_variables", "check_fmu_parameters", "publish", "real_text"]
+__all__ = ["model_variables", "check_fmu_parameters", "mount_parameters", "publish", "real_text"]
 
 
 def model_variables(fmu_path):
@@ -44,6 +45,18 @@ def check_fmu_parameters(source: str, fmu_path, values) -> None:
                 allowed = " and ".join(t for t in (lo is not None and f">= {_number(lo)}{unit}",
                                                    hi is not None and f"<= {_number(hi)}{unit}") if t)
                 raise ScenarioError(source, path, f"= {value!r} must be {allowed}")
+
+
+def mount_parameters(scenario: Scenario, design: str, overrides=None) -> dict:
+    """FMU parameters of the mount for one design (custom, a parameter file's, or of the catalogue) of the
+    scenario: the design's channels, the scenario's ``mount`` (its parameter set with ``[mount]`` on top),
+    then ``overrides`` (a variant's, or a powertrain mount's own ``mount`` table), and ``internal_step``."""
+    chans = scenario.channels_of(design)
+    values = geometry_flat_values(chans) if chans else design_flat_values(design)
+    values.update(scenario.mount)
+    values.update(overrides or {})
+    values["internal_step"] = scenario.solver.internal_step_s
+    return values
 
 
 def _number(v: float) -> str:

@@ -23,7 +23,7 @@ from pathlib import Path
 from pydantic import BaseModel, ValidationError
 
 from ..physics import DESIGNS, mount_flat_defaults
-from ..physics.parameter_sets import is_parameter_file, parameter_set
+from ..physics.parameter_sets import ParameterFile, is_parameter_file, parameter_set
 from .schema import KINDS, METRICS, SCENARIO_FILE, Solver, Variant
 
 __all__ = ["KINDS", "Scenario", "ScenarioError", "load_scenario", "parse_scenario", "read_toml", "METRICS",
@@ -94,6 +94,13 @@ class Scenario:
     (:data:`fmu_mount.physics.parameter_sets.PARAMETER_SETS`) with the file's ``[mount]`` on top;
     ``car`` and ``road`` the other FMUs' parameters.  ``custom_designs`` maps each custom design to
     its (area, length) channels; ``runtime`` is the FMU runtime asked for (``python`` or ``native``).
+    ``parameter_file`` is the parameter file ``parameter_set`` names (its values and sha256, read once
+    by the parse), None for a named set.
+
+    A parameter file's channel geometry (``n_channels``, ``channel[k].area/length``) is one design,
+    named after the file: the scenario's one design unless it lists ``designs`` (which replace the
+    geometry and keep the file's other values); in kind ``powertrain`` the design of every hydraulic
+    mount that names none (a mount's own ``design`` keeps its channels and takes the file's other values).
     """
 
     source: str
@@ -113,7 +120,8 @@ class Scenario:
     parameter_set: str = "paper"
     runtime: str = "python"
     powertrain: BaseModel | None = None  # kind powertrain: its [powertrain] table
-    mounts: tuple = ()  # kind powertrain: its [[mounts]] (schema.MountEntry)
+    mounts: tuple = ()  # kind powertrain: its [[mounts]] (schema.MountEntry), each with its design resolved
+    parameter_file: ParameterFile | None = None
 
     @property
     def communication_step(self) -> float:
@@ -163,24 +171,30 @@ def parse_scenario(data: dict, source: str = "<scenario>", base_dir=".", default
     if outputs.interval_s is None:
         outputs = outputs.model_copy(update={"interval_s": m.solver.communication_step_s})
     designs, custom = tuple(m.designs), {n: tuple(d.channels) for n, d in m.custom_designs.items()}
-    set_values = parameter_set(m.parameter_set)
+    mounts = tuple(getattr(m, "mounts", ()))
+    pfile = m.parameter_set if isinstance(m.parameter_set, ParameterFile) else None  # read by the schema
+    set_values = dict(pfile.values) if pfile else parameter_set(m.parameter_set)
     geometry = {k: set_values.pop(k) for k in list(set_values)
-                if is_parameter_file(m.parameter_set) and (k == "n_channels" or k.startswith("channel["))}
+                if pfile and (k == "n_channels" or k.startswith("channel["))}
     if geometry and "designs" not in m.model_fields_set:
-        # a parameter file with channel geometry (a fitted mount) is the scenario's one design, named
-        # after the file; designs listed in the scenario replace its geometry instead
-        name = Path(m.parameter_set).stem
+        # a parameter file with channel geometry (a fitted mount) is a design named after the file: the
+        # scenario's one design, and a powertrain's for each hydraulic mount that names none; designs
+        # listed in the scenario (a mount's own design) replace its geometry instead
+        name = Path(pfile.path).stem
         name = name if name not in DESIGNS and name not in custom else f"{name}_file"
         g = {**mount_flat_defaults(), **geometry}
         custom[name] = tuple((g[f"channel[{k}].area"], g[f"channel[{k}].length"])
                              for k in range(1, g["n_channels"] + 1))
         designs = (name,)
+        mounts = tuple(e.model_copy(update={"design": name}) if e.hydraulic and "design" not in e.model_fields_set
+                       else e for e in mounts)
     return Scenario(source=source, name=m.name or default_name, description=m.description, kind=m.kind,
                     designs=designs, custom_designs=custom,
                     mount={**set_values, **m.mount}, car=dict(m.car), road=dict(m.road),
                     excitation=m.excitation, solver=m.solver, outputs=outputs, variants=tuple(m.variants),
-                    base_dir=Path(base_dir), parameter_set=m.parameter_set, runtime=m.runtime,
-                    powertrain=getattr(m, "powertrain", None), mounts=tuple(getattr(m, "mounts", ())))
+                    base_dir=Path(base_dir), parameter_set=pfile.path if pfile else m.parameter_set,
+                    runtime=m.runtime, powertrain=getattr(m, "powertrain", None), mounts=mounts,
+                    parameter_file=pfile)
 
 
 def read_toml(path, src: str | None = None) -> dict:

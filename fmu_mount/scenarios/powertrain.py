@@ -6,8 +6,10 @@ become
 * the parameters of one ``Powertrain.fmu`` instance named ``powertrain`` (mount ``k`` of the list in
   slot ``k``; :func:`powertrain_parameters`),
 * one ``HydraulicMount.fmu`` instance per mount with ``hydraulic = true``, named after the mount, with
-  its design's channels, the scenario's ``[mount]`` table and the mount's own ``mount`` table on top
-  (:func:`hydraulic_parameters`), connected to its slot (:mod:`fmu_mount.cosim.powertrain`),
+  its design's channels (a mount that names no design takes the channels of the scenario's parameter
+  file if it gives them, else C1's), the scenario's parameter set and ``[mount]`` table and the mount's
+  own ``mount`` table on top (:func:`hydraulic_parameters`), connected to its slot
+  (:mod:`fmu_mount.cosim.powertrain`),
 * the same system in the physics (:func:`physics_system`: :class:`fmu_mount.physics.Powertrain`),
   whose modes, torque-roll axis and frequency-domain solution (hydraulic axes at their exact K*)
   are the metrics the co-simulation does not give.
@@ -42,11 +44,11 @@ from ..build import fmu_runtime
 from ..cosim.fmi3_instance import fmi_version
 from ..cosim.powertrain import FMU_FILES, POWERTRAIN, powertrain_cosimulation
 from ..fmus.variables import AXES, INERTIA_ELEMENTS
-from ..physics import ParameterError, Powertrain, PowertrainMount, design_flat_values, mount_from_flat
+from ..physics import ParameterError, Powertrain, PowertrainMount, mount_from_flat
 from ..physics import isolation_curve, mode_table, torque_roll_metric
 from ..physics.metrics import fit_harmonic
 from .loader import Scenario, ScenarioError
-from ._shared import check_fmu_parameters, model_variables, publish, real_text
+from ._shared import check_fmu_parameters, model_variables, mount_parameters, publish, real_text
 
 __all__ = ["CASE", "ISOLATION_HZ", "hydraulic_parameters", "powertrain_parameters", "physics_system", "ssp_system",
            "check_powertrain", "run_powertrain", "force_column", "steady_amplitudes"]
@@ -57,11 +59,12 @@ PLOT_PERIODS = 10  # excitation periods shown in mount_forces.png
 
 
 def hydraulic_parameters(s: Scenario, k: int) -> dict:
-    """HydraulicMount FMU parameters of ``s.mounts[k]`` (hydraulic): its design's channels, the
-    scenario's ``[mount]`` (with its parameter set), the mount's ``mount`` table, ``internal_step``."""
+    """HydraulicMount FMU parameters of ``s.mounts[k]`` (hydraulic): its design's channels (the scenario's
+    parameter file's geometry for a mount that names no design, :class:`fmu_mount.scenarios.loader.Scenario`),
+    the scenario's ``[mount]`` (with its parameter set), the mount's ``mount`` table, ``internal_step``: what
+    its FMU instance gets and what the frequency-domain reference (:func:`physics_system`) is built from."""
     entry = s.mounts[k]
-    return {**design_flat_values(entry.design), **s.mount, **entry.mount,
-            "internal_step": s.solver.internal_step_s}
+    return mount_parameters(s, entry.design, entry.mount)
 
 
 def powertrain_parameters(s: Scenario) -> dict:

@@ -30,10 +30,10 @@ from ..build import fmu_runtime
 from ..cosim.coupled import FMU_FILES, coupled_cosimulation
 from ..cosim.drive import drive_fmu
 from ..cosim.fmi3_instance import fmi_version
-from ..physics import ParameterError, design_flat_values, geometry_flat_values, mount_from_flat
+from ..physics import ParameterError, mount_from_flat
 from ..physics import metrics as M
 from ..physics.flat import mount_flat_defaults
-from ._shared import check_fmu_parameters, model_variables, publish
+from ._shared import check_fmu_parameters, model_variables, mount_parameters, publish
 from .loader import Scenario, ScenarioError
 from .schema import read_input_table
 
@@ -54,16 +54,6 @@ def check_parameters(scenario: Scenario, fmu_dir) -> None:
             mount_from_flat(mount_parameters(scenario, design, overrides))
         except ParameterError as exc:
             raise ScenarioError(scenario.source, f"mount.{exc.name}", f"{exc} (case {label})") from None
-
-
-def mount_parameters(scenario: Scenario, design: str, overrides=None) -> dict:
-    """FMU parameters of the mount for one design (and variant ``overrides``) of the scenario."""
-    chans = scenario.channels_of(design)
-    values = geometry_flat_values(chans) if chans else design_flat_values(design)
-    values.update(scenario.mount)
-    values.update(overrides or {})
-    values["internal_step"] = scenario.solver.internal_step_s
-    return values
 
 
 # ------------------------------------------------------------------ kinds

@@ -26,7 +26,8 @@ from pydantic import field_validator, model_validator
 from pydantic_core import PydanticCustomError
 
 from ..physics import DESIGNS
-from ..physics.parameter_sets import PARAMETER_SETS, ParameterFileError, is_parameter_file, load_parameter_file
+from ..physics.parameter_sets import (PARAMETER_SETS, ParameterFile, ParameterFileError, is_parameter_file,
+                                      load_parameter_file)
 
 __all__ = ["read_input_table", "KINDS", "METRICS", "DEFAULT_VARIABLES", "DEFAULT_METRICS", "MAX_STEPS", "SCENARIO_FILE",
            "Solver", "Variant", "CustomDesign", "Table", "problem", "is_scalar", "SCALAR_TEXT"]
@@ -301,16 +302,17 @@ class CustomDesign(Table):
         return v
 
 
-def _known_parameter_set(name: str, info: ValidationInfo) -> str:
-    """A named set, or a parameter file relative to the scenario's folder (returned as its resolved
-    path, validated here: a bad file fails the scenario before anything runs)."""
+def _known_parameter_set(name: str, info: ValidationInfo) -> str | ParameterFile:
+    """A named set (returned as its name), or a parameter file relative to the scenario's folder, read
+    and validated here, once per scenario parse (a bad file fails the scenario before anything runs):
+    returned as the :class:`ParameterFile` itself (its resolved path, values and sha256), which the
+    loader and the sweep's fingerprint take from here instead of reading the file again."""
     if is_parameter_file(name):
         path = (Path((info.context or {}).get("base_dir", ".")) / name).resolve()
         try:
-            load_parameter_file(path)
+            return load_parameter_file(path)
         except ParameterFileError as exc:
             raise problem(f"= {name!r}: {exc}") from None
-        return str(path)
     if name not in PARAMETER_SETS:
         raise problem(f"= {name!r} must be one of " + ", ".join(map(repr, PARAMETER_SETS))
                       + ", or a parameter file (*.toml, relative to the scenario)")
@@ -329,6 +331,7 @@ class _Scenario(Table):
     designs: list[str] = ["C1"]
     custom_designs: dict[str, CustomDesign] = {}
     variants: list[Variant] = []
+    # a string in the file; validated: the set's name or the ParameterFile it names (_known_parameter_set)
     parameter_set: Annotated[str, AfterValidator(_known_parameter_set)] = "paper"
     runtime: Literal["python", "native"] = "python"
     mount: Parameters = {}
@@ -409,6 +412,11 @@ def _inertia(v):
     return tuple(tuple(float(c) for c in r) for r in v)
 
 
+Position = _vector3(lambda c: True, "")
+StiffnessVector = _vector3(lambda c: c >= 0, " >= 0 (N/m)")
+DampingVector = _vector3(lambda c: c >= 0, " >= 0 (N s/m)")
+
+
 class PowertrainTable(Table):
     mass_kg: Positive
     inertia_kg_m2: Annotated[Any, AfterValidator(_inertia)]
@@ -418,11 +426,11 @@ class PowertrainTable(Table):
 
 class MountEntry(Table):
     name: str
-    position_m: _vector3(lambda c: True, "")
-    stiffness_n_per_m: _vector3(lambda c: c >= 0, " >= 0 (N/m)")
-    damping_n_s_per_m: _vector3(lambda c: c >= 0, " >= 0 (N s/m)")
+    position_m: Position
+    stiffness_n_per_m: StiffnessVector
+    damping_n_s_per_m: DampingVector
     hydraulic: bool = False
-    design: str = "C1"
+    design: str = "C1"  # unless given: the scenario's parameter file's channels if it has them (the loader)
     mount: Parameters = {}
 
     @model_validator(mode="after")

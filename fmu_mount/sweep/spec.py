@@ -24,7 +24,6 @@ from typing import Any
 from pydantic import ValidationError
 
 from ..physics import DESIGNS
-from ..physics.parameter_sets import is_parameter_file, load_parameter_file
 from ..scenarios.loader import (ScenarioError, error_from_validation, load_scenario, parse_scenario, read_toml,
                                 with_parameter_set)
 from ..scenarios.schema import SCALAR_TEXT, Table, is_scalar
@@ -255,22 +254,20 @@ def _cases(src, base: Path, base_data: dict, axes: dict, listed: list, columns: 
             if not keep:  # only the summary metrics are kept: no plots, minimal time series
                 data["outputs"] = dict(data.get("outputs", {}), plots=False, variables=["F"])
             try:
-                parse_scenario(copy.deepcopy(data), f"{src} (case {cid})", base_dir=base.parent,
-                               default_name=base.stem)
+                s = parse_scenario(copy.deepcopy(data), f"{src} (case {cid})", base_dir=base.parent,
+                                   default_name=base.stem)
             except ScenarioError as exc:
                 raise _located(exc, src, where, cid) from None
             seen.add(cid)
-            cases.append(Case(cid, _case_label(values), values, data, _fingerprint(data, base.parent), where))
+            cases.append(Case(cid, _case_label(values), values, data, _fingerprint(data, s.parameter_file), where))
     return cases
 
 
-def _fingerprint(data: dict, base_dir: Path) -> str:
-    """The case's identity for reuse: its data, and the content of its parameter file if it names one
-    (a stored result is not reused after the file changed)."""
-    text = canonical(data)
-    ps = data.get("parameter_set")
-    if isinstance(ps, str) and is_parameter_file(ps):
-        text += load_parameter_file((base_dir / ps).resolve()).sha256
+def _fingerprint(data: dict, parameter_file=None) -> str:
+    """The case's identity for reuse: its data, and the content (sha256) of the parameter file it names,
+    as its parse read it (:attr:`Scenario.parameter_file`): a stored result is not reused after the file
+    changed."""
+    text = canonical(data) + (parameter_file.sha256 if parameter_file is not None else "")
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

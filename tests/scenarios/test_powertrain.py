@@ -173,3 +173,84 @@ def test_the_two_runtimes_co_simulate_the_same_system(fmu_dir, native_fmu_dir):
         key = f"{c}.{v}"
         scale = np.max(np.abs(runs[1][key]))
         assert scale > 0 and np.max(np.abs(runs[0][key] - runs[1][key])) <= 1e-9 * scale, key
+
+
+# ------------------------------------------------------------------ a scenario-level parameter file
+# A fitted file's channel geometry differs from C1's (two channels) and one other value (B_r) is the file's:
+# in the two-hydraulic system at 25 Hz the engine's z force is 7.0 N with this geometry and 20.2 N with C1's
+# (frequency domain).
+FILE_GEOMETRY = [(5e-5, 0.08), (2e-5, 0.12)]
+FILE_B_R = 120.0
+
+
+def _two_hydraulic_on_a_file(tmp_path, values) -> Path:
+    """powertrain_two_hydraulic with ``parameter_set = "fitted.toml"`` (``values``), the engine mount naming
+    no design, the transmission keeping its own C4."""
+    from fmu_mount.physics.parameter_sets import parameter_file_text
+
+    (tmp_path / "fitted.toml").write_text(parameter_file_text(values))
+    text = (ROOT / "scenarios" / "powertrain_two_hydraulic.toml").read_text()
+    text = _edit(text, 'runtime = "native"', 'runtime = "native"\nparameter_set = "fitted.toml"')
+    text = _edit(text, 'hydraulic = true\ndesign = "C1"\n', "hydraulic = true\n")
+    path = tmp_path / "on_file.toml"
+    path.write_text(text)
+    return path
+
+
+def _reference(engine, transmission):
+    """The two-hydraulic example with these HydraulicMounts on the engine and transmission z axes."""
+    from fmu_mount.physics import Powertrain, PowertrainMount
+    from fmu_mount.physics.powertrain import EXAMPLE_MOUNTS, POWERTRAIN_SPECS
+
+    hydraulic = {"engine": engine, "transmission": transmission}
+    mounts = tuple(PowertrainMount(n, r, k, c, hydraulic.get(n)) for n, r, k, c in EXAMPLE_MOUNTS)
+    return Powertrain(POWERTRAIN_SPECS["mass_kg"].default, POWERTRAIN_SPECS["inertia_kg_m2"].default, mounts)
+
+
+def test_a_mount_naming_no_design_takes_the_parameter_files_geometry(tmp_path):
+    """The rig scenarios' rule, per mount: the file's channels are the design of a hydraulic mount that names
+    none; a mount's own design keeps its channels; the file's other values apply to both.  The FMU instances
+    (and the SSP package) and the frequency-domain system get the same parameters."""
+    from fmu_mount.physics import design_flat_values, geometry_flat_values, mount_from_flat
+    from fmu_mount.scenarios.powertrain import hydraulic_parameters, physics_system, ssp_system
+
+    geometry = geometry_flat_values(FILE_GEOMETRY)
+    s = load_scenario(_two_hydraulic_on_a_file(tmp_path, {**geometry, "B_r": FILE_B_R}))
+    assert [m.design for m in s.mounts] == ["fitted", "C4", "C1"]
+    assert s.custom_designs["fitted"] == tuple(FILE_GEOMETRY)
+    engine, transmission = hydraulic_parameters(s, 0), hydraulic_parameters(s, 1)
+    assert {k: engine[k] for k in geometry} == geometry and engine["B_r"] == FILE_B_R
+    c4 = design_flat_values("C4")
+    assert {k: transmission[k] for k in c4} == c4 and transmission["B_r"] == FILE_B_R
+    _, params = ssp_system(s)
+    assert params["engine"] == engine and params["transmission"] == transmission
+    exact = physics_system(s).frequency_response(25.0, 40.0).force_amplitudes
+    ref = _reference(mount_from_flat({**geometry, "B_r": FILE_B_R}), mount_from_flat({**c4, "B_r": FILE_B_R}))
+    for name, amps in ref.frequency_response(25.0, 40.0).force_amplitudes.items():
+        np.testing.assert_allclose(exact[name], amps, rtol=1e-12, err_msg=name)
+    # only the file's geometry changes (B_r stays): the engine's force changes with it
+    c1 = load_scenario(_two_hydraulic_on_a_file(tmp_path, {**design_flat_values("C1"), "B_r": FILE_B_R}))
+    assert c1.mounts[0].design == "fitted"
+    engine_c1 = physics_system(c1).frequency_response(25.0, 40.0).force_amplitudes["engine"][2]
+    assert engine_c1 > 2 * exact["engine"][2]
+
+
+def test_the_parameter_files_geometry_is_co_simulated(tmp_path, native_fmu_dir):
+    """The co-simulated forces with the file's geometry on the engine mount agree with the frequency-domain
+    solution of the same system (the tolerances of test_idle_forces_match_the_frequency_domain_solution) and
+    differ from the C1 engine mount's."""
+    from fmu_mount.physics import geometry_flat_values
+
+    s = load_scenario(_two_hydraulic_on_a_file(tmp_path, {**geometry_flat_values(FILE_GEOMETRY), "B_r": FILE_B_R}))
+    summary = run_scenario(s, tmp_path / "out", native_fmu_dir, show_progress=False)
+    metrics = summary["metrics"][CASE]
+    cosim, exact = metrics["transmitted_force_amplitude_N"], metrics["transmitted_force_amplitude_N_exact"]
+    for mount in ("engine", "transmission"):
+        assert cosim[mount][2] == pytest.approx(exact[mount][2], rel=0.01), mount
+    for mount, amps in cosim.items():
+        for axis, (a, e) in enumerate(zip(amps, exact[mount])):
+            if e > 2.0:
+                assert a == pytest.approx(e, rel=0.02), (mount, axis)
+    c1_engine = idle_example(("engine", "transmission")).frequency_response(25.0, 40.0).force_amplitudes["engine"][2]
+    assert cosim["engine"][2] < c1_engine / 2
+    assert summary["designs"] == ["fitted", "C4"]
