@@ -111,3 +111,30 @@ def test_sweep_override_and_fingerprint_follow_the_files_content(tmp_path, pfile
     assert [c.case_id for c in a.cases] == [c.case_id for c in b.cases]
     assert all(x.fingerprint != y.fingerprint for x, y in zip(a.cases, b.cases))  # no stale reuse
     assert base.is_file()
+
+
+def test_a_scenario_parse_reads_its_parameter_file_once(tmp_path, pfile, monkeypatch):
+    """The schema reads and validates the file; the loader takes its values and the sweep its sha256 from that
+    one read (Scenario.parameter_file): one read per scenario parse (a sweep parses its base and each case)."""
+    import hashlib
+    import pathlib
+
+    reads = []
+    read_bytes = pathlib.Path.read_bytes
+
+    def counted(self):
+        if self.resolve() == pfile.resolve():
+            reads.append(self)
+        return read_bytes(self)
+
+    monkeypatch.setattr(pathlib.Path, "read_bytes", counted)
+    s = load_scenario(_scenario(tmp_path), parameter_set=str(pfile))
+    assert len(reads) == 1
+    assert s.parameter_file.sha256 == hashlib.sha256(pfile.read_bytes()).hexdigest()
+    assert s.parameter_set == s.parameter_file.path == str(pfile.resolve())
+    assert s.mount["K_r"] == 3.1e5 and load_scenario(_scenario(tmp_path)).parameter_file is None
+    reads.clear()
+    sweep = tmp_path / "sc" / "sw.toml"
+    sweep.write_text('base = "s.toml"\n[sweep]\n"mount.B_r" = [100.0, 200.0, 300.0]\n')
+    sw = load_sweep(sweep, parameter_set=str(pfile))
+    assert len(sw.cases) == 3 and len(reads) == 1 + 3
