@@ -14,7 +14,7 @@ from ..physics.equivalent import EquivalentModel
 from .claims import Claim
 from .evidence import (eq15_K33, fine_response, monotonic, paper_mount, peak_of, peak_width, rig_deviation,
                        volume_share)
-from .figures import finish, frequency_figure, plt, save
+from .figures import frequency_figure, plt, save
 from .markdown import Section, table
 
 __all__ = ["section", "design_peaks", "loss_bands"]

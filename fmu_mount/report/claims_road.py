@@ -198,7 +198,8 @@ def claim_eq23_sign() -> Claim:
     from ..physics import MountParameters
 
     B_r = MountParameters().B_r
-    (f_p, z_p), (f_c, z_c) = eq23_engine_mode_damping(True), eq23_engine_mode_damping(False)
+    # the sign moves the damping, not the frequency (12.09 Hz either way, 1e-4 relative apart): one frequency is stated
+    (f_p, z_p), (_, z_c) = eq23_engine_mode_damping(True), eq23_engine_mode_damping(False)
     return Claim("4.3, eq. (23)", "the quarter car with the mount: the body row carries + B_r (x_e' - y_c')",
                  "the rubber forces of the engine and body rows as printed (equal and opposite forces sum to 0); "
                  "the engine mode of eq. (23) with the rubber alone (fluid force left out), default quarter car, "

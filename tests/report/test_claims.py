@@ -256,6 +256,9 @@ def test_the_papers_equation_errors_are_rows_with_numbers():
     f_c, z_c = cr.eq23_engine_mode_damping(False)
     f_p, z_p = cr.eq23_engine_mode_damping(True)
     assert 10 < f_c < 14 and z_p < z_c and z_c == pytest.approx(100 / (2 * math.sqrt(2.5e5 * 50)), rel=0.2)
+    # the claim states one engine-mode frequency for both signs: the damped frequencies differ by the
+    # zeta^2 / 2 order (~1e-4 relative), below the 0.01 Hz it is stated to
+    assert f_p == pytest.approx(f_c, rel=1e-3) and f"engine mode {f_p:.2f} Hz" in eq23.result
     assert float(eq17.result.split("at most ")[1].split()[0]) < 1e-14  # zero to rounding
 
 
