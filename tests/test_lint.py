@@ -1,8 +1,8 @@
 """pyflakes on fmu_mount: no unused name, undefined name or unparsable annotation.
 
 An unused local or import is either dead code or a value a result should have used (claims_road's
-engine-mode frequency, claims_frequency's figure helper were both dead).  pyflakes is a developer tool,
-not a project dependency: the test runs where it is installed (``.venv/bin/pip install pyflakes``).
+engine-mode frequency, claims_frequency's figure helper were both dead).  pyflakes is in the ``test``
+extra (not a run-time dependency), so the test runs wherever ``make test`` does.
 The packages' ``__init__.py`` re-export their modules' names without an ``__all__``: their
 "imported but unused" reports are the re-exports, and are left out.
 """
@@ -11,15 +11,12 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import pytest
+from pyflakes import checker, messages
 
 PACKAGE = Path(__file__).resolve().parents[1] / "fmu_mount"
 
 
 def test_pyflakes_reports_nothing():
-    checker = pytest.importorskip("pyflakes.checker")
-    from pyflakes import messages
-
     found = []
     for path in sorted(PACKAGE.rglob("*.py")):
         tree = ast.parse(path.read_text(), str(path))
