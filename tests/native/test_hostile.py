@@ -316,19 +316,36 @@ def test_fmi3_array_set_is_atomic(mount3):
     assert mount3.get("K_r") == (OK, kr)
 
 
-def test_fmi3_edited_state_is_refused(mount3):
-    s = mount3.s
-    s.enterInitializationMode()
-    s.exitInitializationMode()
-    for k in range(3):
-        assert mount3.step(k * DT, DT)[0] == OK
-    state = s.getFMUState()
-    blob = bytes(s.serializeFMUState(state))
-    s.freeFMUState(state)
-    for field, value in (("n_channels", 1000), ("time", float("nan")), ("interface", 0)):
-        n = len(mount3.log)
-        with pytest.raises(Exception) as refused:
-            s.deserializeFMUState(edit("HydraulicMount", blob, field, value))
-        assert refused.value.status == ERROR
-        assert any(f"'{field}'" in m and "fmi3DeserializeFMUState" in m for _, m in mount3.log[n:]), mount3.log[n:]
-    assert mount3.step(3 * DT, DT)[0] == OK
+# (field, value, what the log line says) per model: the core validates an FMI 3.0 state as an FMI 2.0 one
+FMI3_FIELDS = {
+    "HydraulicMount": (("n_channels", 1000, "'n_channels'"), ("time", float("nan"), "'time'"),
+                       ("interface", 0, "'interface'")),
+    "Powertrain": (("n_mounts", 5, "'n_mounts' = 5"), ("inertia_xy", 10.0, "is not positive definite"),
+                   ("mount[1].hydraulic", 2, "'mount[1].hydraulic' = 2"), ("mount[3].k_y", float("-inf"),
+                                                                          "'mount[3].k_y' = -inf")),
+}
+
+
+@pytest.mark.parametrize("stem", FMI3_FIELDS)
+def test_fmi3_edited_state_is_refused(native_fmi3_fmu_dir, tmp_path, stem):
+    """fmi3DeserializeFMUState of an edited state: fmi3Error naming the field, and the instance steps on."""
+    slave = Slave3(native_fmi3_fmu_dir / f"{stem}.fmu", tmp_path / "m3")
+    s = slave.s
+    try:
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        for k in range(3):
+            assert slave.step(k * DT, DT)[0] == OK
+        state = s.getFMUState()
+        blob = bytes(s.serializeFMUState(state))
+        s.freeFMUState(state)
+        for field, value, fragment in FMI3_FIELDS[stem]:
+            n = len(slave.log)
+            with pytest.raises(Exception) as refused:
+                s.deserializeFMUState(edit(stem, blob, field, value))
+            assert refused.value.status == ERROR
+            said = [m for _, m in slave.log[n:]]
+            assert any(fragment in m for m in said) and any("fmi3DeserializeFMUState: " in m for m in said), said
+        assert slave.step(3 * DT, DT)[0] == OK
+    finally:
+        slave.close()
