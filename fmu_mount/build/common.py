@@ -85,9 +85,9 @@ def design_start_values(design: str) -> dict:
     ``n_channels`` and ``channel[k].area/length`` from :func:`fmu_mount.physics.design_flat_values`
     (the FMU's flat names); unused channels keep the base geometry (the FMU's defaults).
     """
-    from ..fmus.hydraulic_mount_fmu import N_MAX
+    from ..fmus.variables import MOUNT_N_MAX
 
-    return design_flat_values(check_choice("design", design, DESIGNS), n_max=N_MAX)
+    return design_flat_values(check_choice("design", design, DESIGNS), n_max=MOUNT_N_MAX)
 
 
 def unit_definitions(model: str, used, extra=None) -> ET.Element:

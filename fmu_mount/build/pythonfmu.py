@@ -13,7 +13,6 @@
 """
 from __future__ import annotations
 
-import importlib
 import json
 import shutil
 import tempfile
@@ -22,7 +21,7 @@ import zipfile
 from pathlib import Path
 
 from .._io import atomic_path
-from ..fmus import PHYSICS_PACKAGE, SLAVES, START_VALUES_FILE, SUPPORT_FILE, TABLE_FILE, script_path
+from ..fmus import PHYSICS_PACKAGE, START_VALUES_FILE, SUPPORT_FILE, TABLE_FILE, script_path, variables
 from .common import BuildError, check_fmu, rewrite_zip, unit_definitions
 
 __all__ = ["PHYSICS_DIR", "stage_physics", "complete_model_description", "build_python_fmu"]
@@ -30,9 +29,11 @@ __all__ = ["PHYSICS_DIR", "stage_physics", "complete_model_description", "build_
 PHYSICS_DIR = Path(__file__).resolve().parents[1] / "physics"
 
 
-def _slave_module(model: str):
-    """The slave module (its constants: INPUTS, OUTPUT_DEPENDENCIES, INITIAL_DEPENDENCIES)."""
-    return importlib.import_module(f"fmu_mount.fmus.{SLAVES[model]}")
+def _dependencies(model: str):
+    """(INPUTS, OUTPUT_DEPENDENCIES, INITIAL_DEPENDENCIES) of ``model``, from its variable table."""
+    from .. import physics
+
+    return variables.io_dependencies(variables.TABLES[model](physics))
 
 
 def stage_physics(stage: Path) -> Path:
@@ -44,7 +45,7 @@ def stage_physics(stage: Path) -> Path:
 
 def complete_model_description(xml: bytes, model: str, *, extra_description: str = "") -> bytes:
     """Add UnitDefinitions and a complete ModelStructure to pythonfmu's modelDescription.xml."""
-    slave = _slave_module(model)
+    inputs, output_dependencies, initial_dependencies = _dependencies(model)
     root = ET.fromstring(xml)
     for el in root.iter():  # drop minidom's pretty-print whitespace, re-indented below
         if el.text is not None and not el.text.strip():
@@ -68,12 +69,12 @@ def complete_model_description(xml: bytes, model: str, *, extra_description: str
     outputs = [sv.get("name") for sv in variables if sv.get("causality") == "output"]
     parameters = [sv.get("name") for sv in variables if sv.get("causality") == "parameter"]
     problems = []
-    declared = set(slave.OUTPUT_DEPENDENCIES)
+    declared = set(output_dependencies)
     if declared != set(outputs):
         problems.append(f"{model}: OUTPUT_DEPENDENCIES {sorted(declared)} do not match the outputs "
                         f"{sorted(outputs)}")
-    for name, deps in slave.OUTPUT_DEPENDENCIES.items():
-        bad = [d for d in deps if d not in slave.INPUTS]
+    for name, deps in output_dependencies.items():
+        bad = [d for d in deps if d not in inputs]
         if bad:
             problems.append(f"{model}: output {name} depends on non-inputs {bad}")
     if problems:
@@ -83,7 +84,7 @@ def complete_model_description(xml: bytes, model: str, *, extra_description: str
     structure = ET.SubElement(root, "ModelStructure")
     outs = ET.SubElement(structure, "Outputs")
     for name in outputs:  # ordered by index, as pythonfmu registered them
-        deps = sorted(slave.OUTPUT_DEPENDENCIES[name].items(), key=lambda kv: index[kv[0]])
+        deps = sorted(output_dependencies[name].items(), key=lambda kv: index[kv[0]])
         ET.SubElement(outs, "Unknown", index=str(index[name]),
                       dependencies=" ".join(str(index[d]) for d, _ in deps),
                       dependenciesKind=" ".join(kind for _, kind in deps))
@@ -94,7 +95,7 @@ def complete_model_description(xml: bytes, model: str, *, extra_description: str
     if outputs:
         init = ET.SubElement(structure, "InitialUnknowns")
         for name in outputs:
-            deps = sorted({index[d] for d in slave.INITIAL_DEPENDENCIES.get(name, ())}
+            deps = sorted({index[d] for d in initial_dependencies.get(name, ())}
                           | {index[p] for p in parameters})
             ET.SubElement(init, "Unknown", index=str(index[name]),
                           dependencies=" ".join(map(str, deps)))

@@ -37,93 +37,48 @@ Conventions (see docs/fmus.md):
   outputs untouched, for a step size that is not finite and > 0, a
   communication point that does not follow the last one, or a step whose
   result would not be finite.
-
-pythonfmu (0.7.0) finds the slave class with the regex
-``^class (\\w+)\\(\\s*Fmi2Slave\\s*\\)\\s*:``: keep the declaration below on
-one line, deriving directly from Fmi2Slave.  No ``from __future__`` import
-either (pythonfmu may prepend code to this file).
 """
-import hashlib
 import importlib
-import importlib.util
 import math
 import os
 import sys
+from importlib.util import module_from_spec, spec_from_file_location
 
 import numpy as np
-from pythonfmu import DefaultExperiment, Fmi2Slave
+from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-# slave_support.py beside this script (in resources/ inside the FMU): loaded by location, once per
-# file, under a name unique to it (see slave_support's docstring).  Not again when pythonfmu re-runs
-# this file in the module's namespace (see the end of the file).  If pythonfmu re-runs it in the
-# namespace of an FMU of another version with this script name (found by name, process-wide), the
-# support comes from the new FMU's resources, which pythonfmu put on sys.path.
-if "_support" not in globals():
-    _SUPPORT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slave_support.py")
-    _SUPPORT = next((p for p in [_SUPPORT] + [os.path.join(d, "slave_support.py") for d in sys.path
-                                              if isinstance(d, str) and d] if os.path.isfile(p)), _SUPPORT)
-    _SUPPORT_NAME = "fmu_mount_slave_support_" + hashlib.sha1(
-        f"{_SUPPORT}:{os.stat(_SUPPORT).st_mtime_ns}".encode()).hexdigest()[:16]
-    if _SUPPORT_NAME not in sys.modules:
-        _spec = importlib.util.spec_from_file_location(_SUPPORT_NAME, _SUPPORT)
-        _module = importlib.util.module_from_spec(_spec)
-        _spec.loader.exec_module(_module)
-        sys.modules[_SUPPORT_NAME] = _module
-    _support = globals()["_support"] = sys.modules[_SUPPORT_NAME]  # the module namespace, also on a re-run
+if "_support" not in globals():  # slave_support.py beside this script (else on sys.path), once per module: its docstring
+    _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
+    _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
+    _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
 
-MODEL_NAME = "HydraulicMount"
-START_VALUES_FILE = "start_values.json"
-N_MAX = 4
-# The inputs, the outputs' direct dependencies (FMI dependenciesKind) and their dependencies in
-# Initialization Mode (with initial_state = "equilibrium" the initial state is a function of x), from
-# the variable table (variables.py), which the builder reads through these constants.
-INPUTS, OUTPUT_DEPENDENCIES, INITIAL_DEPENDENCIES = _support.table.io_dependencies(_support.table.mount_io())
-INPUT_UNITS = {r.name: r.unit for r in _support.table.mount_io() if r.causality == "input"}
+N_MAX = _support.table.MOUNT_N_MAX  # channels
 
-class HydraulicMount(Fmi2Slave):
-    author = "fmu-mount"
-    description = ("Hydraulic engine mount with 1-4 parallel inertia channels and an optional decoupler "
-                   "(Lin 2023). Inputs x (top minus base, m) and v (m/s); over a step x follows the "
-                   "first-order hold x(t_k + tau) = x_k + v_k tau. F (transmitted force, tension positive) "
-                   "and p1 have direct feedthrough from x and v; after a step, outputs use the held "
-                   "x_k + v_k dt until the master sets x again. Re_channel_max and p1_min say where the run "
-                   "leaves the model's validity (a warning is logged once per cause).")
+class HydraulicMount(_support.Slave):
+    """Hydraulic engine mount with 1-4 parallel inertia channels and an optional decoupler (Lin 2023).
+    Inputs x (top minus base, m) and v (m/s); over a step x follows the first-order hold x(t_k + tau) =
+    x_k + v_k tau. F (transmitted force, tension positive) and p1 have direct feedthrough from x and v;
+    after a step, outputs use the held x_k + v_k dt until the master sets x again. Re_channel_max and
+    p1_min say where the run leaves the model's validity (a warning is logged once per cause)."""
+
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.001)
-
-    log = _support.log
-    _fatal = _support.fatal
-    _note_parameter = _support.note_parameter
-    get_real = _support.get_real_rows  # a hot method (keeps pythonfmu's references itself)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        phys = self._phys = _support.load_physics(MODEL_NAME, self.resources)
+        phys = self._phys
         flat = importlib.import_module(phys.__name__ + ".flat")  # the flat parameter names
         self._validity = importlib.import_module(phys.__name__ + ".validity")
         if flat.N_MAX != N_MAX:
-            raise RuntimeError(f"{MODEL_NAME}: the physics allows {flat.N_MAX} channels, this slave {N_MAX}")
-        # ---- the variables (rows of the table, in value-reference order); parameter values in _par,
-        # each value's own check (its physics Spec) in _checks, current problems in _bad
-        rows = [r for r in _support.table.hydraulic_mount(phys) if not r.native_only]
-        param_rows = [r for r in rows if r.causality == "parameter"]
-        self._par = {}
-        self._bad = {}  # parameter name -> message, for values that fail their own check
-        self._bad_inputs = {}  # input name -> message, for refused non-finite input values
-        self._checks = {r.name: r.spec.check for r in param_rows}
-        overrides = _support.start_overrides(self.resources, START_VALUES_FILE)
-        unknown = sorted(set(overrides) - set(self._checks))
-        if unknown:
-            raise RuntimeError(f"{MODEL_NAME}: {START_VALUES_FILE} names unknown parameters {unknown}")
-
-        # ---- inputs
-        self.x = 0.0
+            raise RuntimeError(f"{type(self).__name__}: the physics allows {flat.N_MAX} channels, this slave {N_MAX}")
+        # the outputs in table order: the physics' output matrix rows (F, F_rate, p1, p2, the channel flows,
+        # q_d, V_d), then Re_channel_max and p1_min
+        rows_out = list(self._output_names)
+        if rows_out[-2:] != ["Re_channel_max", "p1_min"] or len(rows_out) != 8 + N_MAX:
+            raise RuntimeError(f"{type(self).__name__}: the variable table's outputs {rows_out} are not the slave's")
+        self.x = 0.0  # the inputs
         self.v = 0.0
         self._x_now = 0.0  # displacement used by the outputs: x, or the held x + v dt after a step
-        self._t = 0.0
-        self._initialized = False
-        self._dt = None  # the step size last used
-        self._model = None  # (mount, stepper) for the current parameters; None when they changed
         self._z = None  # after initialisation: [state, x_now, v]
         self._z_spare = None  # the buffer the next step writes
         self._out = None  # the outputs for the current z (see _outputs), None when they must be recomputed
@@ -132,44 +87,9 @@ class HydraulicMount(Fmi2Slave):
         self._fast = None  # (dt, same-step tolerance, time tolerance, step matrix) of the hot path
         self._p1_min = None  # after initialisation: the lowest p1 so far (Pa)
         self._warned = set()  # the validity causes already warned about (physics.validity's P1_CAUSE ...)
-        inputs = {"x": (lambda: self.x, self._set_x), "v": (lambda: self.v, self._set_v)}
-        # the outputs in table order: the physics' output matrix rows (F, F_rate, p1, p2, the channel flows,
-        # q_d, V_d), then Re_channel_max and p1_min
-        rows_out = [r.name for r in rows if r.causality == "output"]
-        if rows_out[-2:] != ["Re_channel_max", "p1_min"] or len(rows_out) != 8 + N_MAX:
-            raise RuntimeError(f"{MODEL_NAME}: the variable table's outputs {rows_out} are not the slave's")
-        for row in rows:
-            if row.causality == "input":
-                _support.register_io(self, row, *inputs[row.name])
-            elif row.causality == "output":
-                _support.register_io(self, row, lambda i=rows_out.index(row.name): self._outputs()[i])
-            else:
-                _support.register_parameter(self, row, overrides.get(row.name, row.start))
-        # value reference -> getter / setter of the Real variables (set_real and get_real's dispatch)
-        self._real_getters, self._real_setters = _support.real_dispatch(self)
-        self._input_slots = {vr: -2 if var.name == "x" else -1 for vr, var in self.vars.items()
-                             if var.name in INPUTS}  # vr -> index of the input in z
-        # output value reference -> its row in _outputs()
-        by_name = {var.name: vr for vr, var in self.vars.items()}
-        self._output_rows = {by_name[name]: i for i, name in enumerate(rows_out)}
+        self._input_slots = {self._vr["x"]: -2, self._vr["v"]: -1}  # vr -> index of the input in z
 
-    # ------------------------------------------------------------ set-up
-    def _set_parameter(self, name, value):
-        if _support.refuse_fixed_parameter(self, name, value):  # raises if it would change it
-            return
-        self._par[name] = value
-        self._note_parameter(name, value)
-        self._model = self._fast = self._out = None
-
-
-    def _build(self):
-        """(mount, stepper) for the current parameters, validated by the physics.
-
-        A value that failed its own check, or a combination the physics rejects
-        (ParameterError naming the parameter, value, unit and allowed range),
-        is reported by :meth:`_fatal` and raises: fmi2Fatal in pythonfmu 0.7.0.
-        """
-        return _support.build_checked(self, "_model", self._construct)
+    _STALE = ("_fast", "_out")  # made stale by a parameter change, besides _model
 
     def _construct(self):
         phys = self._phys
@@ -216,7 +136,7 @@ class HydraulicMount(Fmi2Slave):
     def _warn(self, cause, t, text):
         self._warned.add(cause)
         self._set_watches()
-        self.log(f"{MODEL_NAME} ({self.instance_name}): at t = {t:.10g} s the run leaves the model's validity: "
+        self.log(f"{type(self).__name__} ({self.instance_name}): at t = {t:.10g} s the run leaves the model's validity: "
                  f"{text}; logged once per instance", Fmi2Status.warning)
 
     @staticmethod
@@ -241,9 +161,6 @@ class HydraulicMount(Fmi2Slave):
             return mount, self._z[:mount.n_states]
         return mount, self._initial_state(mount)
 
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = _support.start_time(self, start_time, "_model")
-
     def exit_initialization_mode(self):
         mount, _ = self._build()  # validates; reports and raises if invalid
         self._set_state(self._initial_state(mount))
@@ -262,26 +179,20 @@ class HydraulicMount(Fmi2Slave):
         self._out = None
 
     # ------------------------------------------------------------ inputs
-    def _set_x(self, value):
-        value = float(value)
-        if not math.isfinite(value):
-            return _support.refuse_input(self, "x", value, INPUT_UNITS["x"], self.x)
-        if self._bad_inputs:
-            self._bad_inputs.pop("x", None)
-        self.x = self._x_now = value
-        if self._z is not None:
-            self._z[-2] = value
-        self._out = None
+    def _get_input(self, name):
+        return getattr(self, name)
 
-    def _set_v(self, value):
+    def _set_input(self, name, value):
         value = float(value)
         if not math.isfinite(value):
-            return _support.refuse_input(self, "v", value, INPUT_UNITS["v"], self.v)
+            return _support.refuse_input(self, name, value, getattr(self, name))
         if self._bad_inputs:
-            self._bad_inputs.pop("v", None)
-        self.v = value
+            self._bad_inputs.pop(name, None)
+        setattr(self, name, value)
+        if name == "x":
+            self._x_now = value
         if self._z is not None:
-            self._z[-1] = value
+            self._z[self._input_slots[self._vr[name]]] = value
         self._out = None
 
     # ------------------------------------------------------------ outputs
@@ -306,6 +217,7 @@ class HydraulicMount(Fmi2Slave):
 
     # set_real, get_real and do_step are the hot path: they keep pythonfmu's references themselves
     # (see slave_support.keep_on_raise) rather than through a wrapper: one Python call less per FMI call
+    @_support.hot
     def set_real(self, vrs, values):
         try:
             setters, z = self._real_setters, self._z
@@ -323,14 +235,14 @@ class HydraulicMount(Fmi2Slave):
                         continue
                 setter = setters.get(vr)
                 if setter is None:
-                    raise TypeError(f"{MODEL_NAME}: value reference {vr} is not a settable Real variable "
+                    raise TypeError(f"{type(self).__name__}: value reference {vr} is not a settable Real variable "
                                     "(an input or a parameter)")
                 setter(value)
-        except BaseException:
-            _support.RAISED.append((self, self.log_queue, type(self)))
-            raise
+        except BaseException as error:
+            raise _support.kept(self, error)
 
     # ------------------------------------------------------------ stepping
+    @_support.hot
     def do_step(self, current_time, step_size):
         """One communication step; False (fmi2Discard) leaves state, time and outputs unchanged.
 
@@ -365,11 +277,12 @@ class HydraulicMount(Fmi2Slave):
                     self._observe(y, y[n], self._t)
                     return True
             return self._checked_step(current_time, step_size)
-        except BaseException:
-            _support.RAISED.append((self, self.log_queue, type(self)))
-            raise
+        except BaseException as error:
+            raise _support.kept(self, error)
 
     def _checked_step(self, current_time, step_size):
+        """A step off the hot path: refused if :func:`slave_support.step_refusal` or the size of the result
+        says so; the step matrix for a linear mount (the same bits as the hot path), else the stepper."""
         problem = self._refusal(current_time, step_size)
         if problem is None:
             mount, stepper = self._build()
@@ -414,9 +327,6 @@ class HydraulicMount(Fmi2Slave):
             cached = self._g_p1 = (dt, np.vstack([G, row]))
         return cached[1]
 
-    _refusal = _support.step_refusal
-    _same_step = _support.same_step
-
     # ------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
         return {"par": dict(self._par), "x": self.x, "v": self.v, "x_now": self._x_now, "t": self._t,
@@ -426,9 +336,7 @@ class HydraulicMount(Fmi2Slave):
                 "bad": dict(self._bad), "bad_inputs": dict(self._bad_inputs),
                 "p1_min": self._p1_min, "warned": sorted(self._warned)}
 
-    _fmu_state_from_bytes = staticmethod(_support.state_from_bytes)
-
-    def _validity_state_problem(self, state):
+    def _state_problem(self, state):
         """What is wrong with the validity part of an FMU state (p1_min, warned), or None."""
         p1_min, warned, causes = state["p1_min"], state["warned"], (self._validity.P1_CAUSE,
                                                                    self._validity.REYNOLDS_CAUSE)
@@ -439,19 +347,8 @@ class HydraulicMount(Fmi2Slave):
         return None
 
     def _set_fmu_state(self, state):
-        if "invalid" not in state and set(state) == set(self._get_fmu_state()):
-            problem = self._validity_state_problem(state)
-            if problem:
-                state = {"invalid": problem}
-        if "invalid" in state or set(state) != set(self._get_fmu_state()):
-            message = (f"{MODEL_NAME} ({self.instance_name}): setFMUstate: "
-                       f"{state.get('invalid', 'not an FMU state of this FMU')}")
-            self._fatal(message)
-            raise ValueError(message)
-        self._initialized = False  # allow restoring the parameters
-        if state["par"] != self._par:
-            self._par = dict(state["par"])
-            self._model = None
+        self._restore_parameters(state)
+        self._initialized = False
         self.x, self.v, self._x_now, self._t = state["x"], state["v"], state["x_now"], state["t"]
         self._dt = state["dt"]
         self._fast = None
@@ -467,6 +364,4 @@ class HydraulicMount(Fmi2Slave):
             self._set_watches()
 
 
-_support.wrap_calls(HydraulicMount, hot=('set_real', 'get_real', 'do_step'))
-if globals() is not locals():  # pythonfmu's re-run of this file at each instantiation
-    HydraulicMount = _support.settle_rerun(globals(), locals(), 'HydraulicMount')
+HydraulicMount = _support.finish(HydraulicMount, globals(), locals())

@@ -19,38 +19,23 @@ T_k, F_k the HydraulicMount's force (tension positive) on a hydraulic slot.
 * Bad values as the other slaves (docs/hosts.md): a parameter out of range or an inertia tensor that is
   not positive definite fails exitInitializationMode (fmi2Fatal in pythonfmu 0.7.0) with a message
   naming it; a non-finite input is refused and doStep returns fmi2Discard until a finite value is set.
-
-Keep the class declaration on one line deriving directly from Fmi2Slave (pythonfmu finds it with a
-regex) and no ``from __future__`` import.
 """
-import hashlib
 import importlib
-import importlib.util
 import math
 import os
 import sys
+from importlib.util import module_from_spec, spec_from_file_location
 
 import numpy as np
-from pythonfmu import DefaultExperiment, Fmi2Slave
+from pythonfmu import DefaultExperiment
 
-if "_support" not in globals():  # slave_support.py beside this script, as in quarter_car_fmu.py
-    _SUPPORT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slave_support.py")
-    _SUPPORT = next((p for p in [_SUPPORT] + [os.path.join(d, "slave_support.py") for d in sys.path
-                                              if isinstance(d, str) and d] if os.path.isfile(p)), _SUPPORT)
-    _SUPPORT_NAME = "fmu_mount_slave_support_" + hashlib.sha1(
-        f"{_SUPPORT}:{os.stat(_SUPPORT).st_mtime_ns}".encode()).hexdigest()[:16]
-    if _SUPPORT_NAME not in sys.modules:
-        _spec = importlib.util.spec_from_file_location(_SUPPORT_NAME, _SUPPORT)
-        _module = importlib.util.module_from_spec(_spec)
-        _spec.loader.exec_module(_module)
-        sys.modules[_SUPPORT_NAME] = _module
-    _support = globals()["_support"] = sys.modules[_SUPPORT_NAME]
+if "_support" not in globals():  # slave_support.py beside this script (else on sys.path), once per module: its docstring
+    _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
+    _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
+    _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
 
-MODEL_NAME = "Powertrain"
-START_VALUES_FILE = "start_values.json"
 _T = _support.table
 INPUTS, OUTPUT_DEPENDENCIES, INITIAL_DEPENDENCIES = _T.io_dependencies(_T.powertrain_io())
-INPUT_UNITS = {r.name: r.unit for r in _T.powertrain_io() if r.causality == "input"}
 N_MAX = _T.POWERTRAIN_N_MAX
 STATE_NAMES = tuple(r.name for r in _T.powertrain_io() if r.nominal is not None)  # q, then q'
 
@@ -134,64 +119,24 @@ def rk4_advance(system, torque, y, t, dt, internal_step, F0, rate):
     return y
 
 
-class Powertrain(Fmi2Slave):
-    author = "fmu-mount"
-    description = ("Rigid powertrain, 6 DOF about its centre of gravity (vehicle axes x forward, y left, z up), on "
-                   "1-4 mounts with rubber spring-dampers per axis; a mount's z axis may be an external "
-                   "HydraulicMount (outputs mount[k].x, v; inputs its F, F_rate, held F + F_rate*tau over a step). "
-                   "Excitation: torque about y, T0 sin(2 pi f t). Outputs the coordinates, their rates and each "
-                   "mount's force on the body.")
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.001)
+class Powertrain(_support.Slave):
+    """Rigid powertrain, 6 DOF about its centre of gravity (vehicle axes x forward, y left, z up), on 1-4
+    mounts with rubber spring-dampers per axis; a mount's z axis may be an external HydraulicMount
+    (outputs mount[k].x, v; inputs its F, F_rate, held F + F_rate*tau over a step). Excitation: torque
+    about y, T0 sin(2 pi f t). Outputs the coordinates, their rates and each mount's force on the body."""
 
-    log = _support.log
-    _fatal = _support.fatal
-    _note_parameter = _support.note_parameter
-    get_real = _support.get_real_rows
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.001)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._phys = _support.load_physics(MODEL_NAME, self.resources)
-        self._t = 0.0
-        self._dt = None
-        self._initialized = False
-        self._model = None  # (A, B, e, O, D) for the current parameters
         self._y = np.zeros(len(STATE_NAMES))
         self._u = {name: 0.0 for name in INPUTS}
         self._out = None
-        self._bad, self._bad_inputs = {}, {}
-        rows = [r for r in _T.powertrain(self._phys) if not r.native_only]
-        self._checks = {r.name: r.spec.check for r in rows if r.causality == "parameter"}
-        overrides = _support.start_overrides(self.resources, START_VALUES_FILE)
-        unknown = sorted(set(overrides) - set(self._checks))
-        if unknown:
-            raise RuntimeError(f"{MODEL_NAME}: {START_VALUES_FILE} names unknown parameters {unknown}")
-        self._par = {}
-        outputs = list(OUTPUT_DEPENDENCIES)
-        for row in rows:
-            if row.causality == "input":
-                _support.register_io(self, row, lambda n=row.name: self._u[n],
-                                     lambda val, n=row.name: self._set_input(n, val))
-            elif row.causality == "output":
-                _support.register_io(self, row, lambda i=outputs.index(row.name): self._outputs()[i])
-            else:
-                _support.register_parameter(self, row, overrides.get(row.name, row.start))
-        self._real_getters, self._real_setters = _support.real_dispatch(self)
-        by_name = {var.name: vr for vr, var in self.vars.items()}
-        self._output_rows = {by_name[name]: i for i, name in enumerate(OUTPUT_DEPENDENCIES)}
 
-    # ------------------------------------------------------------ set-up
-    def _set_parameter(self, name, value):
-        if _support.refuse_fixed_parameter(self, name, value):
-            return
-        self._par[name] = value
-        self._note_parameter(name, value)
-        self._model = self._out = None
+    _STALE = ("_out",)  # made stale by a parameter change, besides _model
 
     def _construct(self):
         return linear_system(self._phys, self._par)
-
-    def _build(self):
-        return _support.build_checked(self, "_model", self._construct)
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._t = float(start_time)
@@ -203,10 +148,13 @@ class Powertrain(Fmi2Slave):
         self._out = None
 
     # ------------------------------------------------------------ inputs / outputs
+    def _get_input(self, name):
+        return self._u[name]
+
     def _set_input(self, name, value):
         value = float(value)
         if not math.isfinite(value):
-            return _support.refuse_input(self, name, value, INPUT_UNITS[name], self._u[name])
+            return _support.refuse_input(self, name, value, self._u[name])
         self._bad_inputs.pop(name, None)
         self._u[name] = value
         self._out = None
@@ -230,7 +178,7 @@ class Powertrain(Fmi2Slave):
         for vr, value in zip(vrs, values):
             setter = self._real_setters.get(vr)
             if setter is None:
-                raise TypeError(f"{MODEL_NAME}: value reference {vr} is not a settable Real variable")
+                raise TypeError(f"{type(self).__name__}: value reference {vr} is not a settable Real variable")
             setter(value)
 
     # ------------------------------------------------------------ stepping
@@ -252,22 +200,14 @@ class Powertrain(Fmi2Slave):
         self._t = current_time + step_size
         return True
 
-    _refusal = _support.step_refusal
-    _same_step = _support.same_step
-
     # ------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
         return {"par": dict(self._par), "u": dict(self._u), "t": self._t, "dt": self._dt,
                 "initialized": self._initialized, "y": self._y.tolist(),
                 "bad": dict(self._bad), "bad_inputs": dict(self._bad_inputs)}
 
-    _fmu_state_from_bytes = staticmethod(_support.state_from_bytes)
-
     def _set_fmu_state(self, state):
-        _support.check_state(self, state)
-        if state["par"] != self._par:
-            self._par = dict(state["par"])
-            self._model = None
+        self._restore_parameters(state)
         self._u = {name: float(state["u"][name]) for name in INPUTS}
         self._t, self._dt, self._out = state["t"], state["dt"], None
         self._y = np.array(state["y"], dtype=float)
@@ -275,6 +215,4 @@ class Powertrain(Fmi2Slave):
         self._initialized = state["initialized"]
 
 
-_support.wrap_calls(Powertrain, hot=('get_real',))
-if globals() is not locals():  # pythonfmu's re-run of this file at each instantiation
-    Powertrain = _support.settle_rerun(globals(), locals(), 'Powertrain')
+Powertrain = _support.finish(Powertrain, globals(), locals())

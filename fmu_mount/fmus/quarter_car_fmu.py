@@ -27,130 +27,51 @@ Thin slave: variables and stepping only; the equations are
   until a finite value is set; doStep also returns fmi2Discard, changing
   nothing, for a step size that is not finite and > 0, a communication
   point that does not follow the last one, or a non-finite result.
-
-Keep the class declaration on one line deriving directly from Fmi2Slave
-(pythonfmu finds it with a regex) and no ``from __future__`` import.
 """
-import hashlib
 import importlib
-import importlib.util
 import math
 import os
 import sys
+from importlib.util import module_from_spec, spec_from_file_location
 
 import numpy as np
-from pythonfmu import DefaultExperiment, Fmi2Slave
+from pythonfmu import DefaultExperiment
 
-# slave_support.py beside this script (in resources/ inside the FMU): loaded by location, once per
-# file, under a name unique to it (see slave_support's docstring).  Not again when pythonfmu re-runs
-# this file in the module's namespace (see the end of the file).  If pythonfmu re-runs it in the
-# namespace of an FMU of another version with this script name (found by name, process-wide), the
-# support comes from the new FMU's resources, which pythonfmu put on sys.path.
-if "_support" not in globals():
-    _SUPPORT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slave_support.py")
-    _SUPPORT = next((p for p in [_SUPPORT] + [os.path.join(d, "slave_support.py") for d in sys.path
-                                              if isinstance(d, str) and d] if os.path.isfile(p)), _SUPPORT)
-    _SUPPORT_NAME = "fmu_mount_slave_support_" + hashlib.sha1(
-        f"{_SUPPORT}:{os.stat(_SUPPORT).st_mtime_ns}".encode()).hexdigest()[:16]
-    if _SUPPORT_NAME not in sys.modules:
-        _spec = importlib.util.spec_from_file_location(_SUPPORT_NAME, _SUPPORT)
-        _module = importlib.util.module_from_spec(_spec)
-        _spec.loader.exec_module(_module)
-        sys.modules[_SUPPORT_NAME] = _module
-    _support = globals()["_support"] = sys.modules[_SUPPORT_NAME]  # the module namespace, also on a re-run
-
-MODEL_NAME = "QuarterCar"
-START_VALUES_FILE = "start_values.json"
-# The inputs, the outputs' direct dependencies (FMI dependenciesKind) and their dependencies in
-# Initialization Mode, from the variable table (variables.py), which the builder reads through these.
-INPUTS, OUTPUT_DEPENDENCIES, INITIAL_DEPENDENCIES = _support.table.io_dependencies(_support.table.car_io())
-INPUT_UNITS = {r.name: r.unit for r in _support.table.car_io() if r.causality == "input"}
+if "_support" not in globals():  # slave_support.py beside this script (else on sys.path), once per module: its docstring
+    _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
+    _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
+    _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
 
 
-class QuarterCar(Fmi2Slave):
-    author = "fmu-mount"
-    description = ("Quarter car carrying the engine on one mount (Lin 2023 eq. 23): engine x_e, body y_c, "
-                   "wheel z_w, upward positive. Inputs F (mount force, tension positive) with its rate "
-                   "F_rate, road h with its rate hdot, and engine force F_exc; over a step F and h follow "
-                   "the first-order hold F + F_rate*tau, h + hdot*tau (rates 0: zero-order hold) and "
-                   "F_exc is held. Outputs x = x_e - y_c "
-                   "and v = v_e - v_c feed the mount and depend on the state only; accelerations have "
-                   "direct feedthrough.")
+class QuarterCar(_support.Slave):
+    """Quarter car carrying the engine on one mount (Lin 2023 eq. 23): engine x_e, body y_c, wheel z_w,
+    upward positive. Inputs F (mount force, tension positive) with its rate F_rate, road h with its rate
+    hdot, and engine force F_exc; over a step F and h follow the first-order hold F + F_rate*tau, h +
+    hdot*tau (rates 0: zero-order hold) and F_exc is held. Outputs x = x_e - y_c and v = v_e - v_c feed
+    the mount and depend on the state only; accelerations have direct feedthrough."""
+
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=0.001)
-
-    log = _support.log
-    _fatal = _support.fatal
-    _note_parameter = _support.note_parameter
-    get_real = _support.get_real_rows  # a hot method (keeps pythonfmu's references itself)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        phys = self._phys = _support.load_physics(MODEL_NAME, self.resources)
-        self._qc = importlib.import_module(phys.__name__ + ".quarter_car")
-        QP = phys.QuarterCarParameters
-        overrides = _support.start_overrides(self.resources, START_VALUES_FILE)
-        names = set(QP.SPECS) | {"internal_step"}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise RuntimeError(f"{MODEL_NAME}: {START_VALUES_FILE} names unknown parameters {unknown}")
-
-        self._t = 0.0
-        self._initialized = False
-        self._dt = None  # the step size last used
-        self._model = None  # (car, stepping function) for the current parameters
+        self._qc = importlib.import_module(self._phys.__name__ + ".quarter_car")
+        if self._output_names != self._qc.CAR_OUTPUT_NAMES:
+            raise RuntimeError(f"{type(self).__name__}: the physics' outputs {self._qc.CAR_OUTPUT_NAMES} are not "
+                               f"this slave's {self._output_names}")
         # z = [state, F, h, hdot, F_exc, F_rate, 1] (QuarterCar.MATRIX_VECTOR_NAMES): what the physics'
         # output and step matrices act on; the state part is the initial state until initialisation
         names = self._qc.QuarterCar.MATRIX_VECTOR_NAMES
-        self._zi = {name: names.index(name) for name in INPUTS}
+        self._zi = {name: names.index(name) for name in self._input_units}
         self._z = np.zeros(len(names))
         self._z[-1] = 1.0
         self._z_spare = self._z.copy()  # the buffer the next step writes (inputs kept equal in both)
         self._head, self._spare_head = self._z[:6], self._z_spare[:6]  # their state parts (views)
-        self._out = None  # outputs (OUTPUT_DEPENDENCIES order) for the current z, None when stale
+        self._out = None  # outputs (table order) for the current z, None when stale
         self._O = None  # output matrix over z
         self._fast = None  # (dt, same-step tolerance, time tolerance, step matrix) of the hot path
-        self._bad = {}  # parameter name -> message, for values that fail their own check
-        self._bad_inputs = {}  # input name -> message, for refused non-finite input values
-        rows = [r for r in _support.table.quarter_car(phys) if not r.native_only]
-        self._checks = {r.name: r.spec.check for r in rows if r.causality == "parameter"}
+        self._input_slots = {self._vr[name]: i for name, i in self._zi.items()}  # vr -> index in z
 
-        if tuple(OUTPUT_DEPENDENCIES) != self._qc.CAR_OUTPUT_NAMES:
-            raise RuntimeError(f"{MODEL_NAME}: the physics' outputs {self._qc.CAR_OUTPUT_NAMES} are not "
-                               f"this slave's {tuple(OUTPUT_DEPENDENCIES)}")
-        self._par = {}
-        outputs = list(OUTPUT_DEPENDENCIES)
-        for row in rows:
-            if row.causality == "input":
-                _support.register_io(self, row, lambda n=row.name: float(self._z[self._zi[n]]),
-                                     lambda val, n=row.name: self._set_input(n, val))
-            elif row.causality == "output":
-                _support.register_io(self, row, lambda i=outputs.index(row.name): self._outputs()[i])
-            else:
-                _support.register_parameter(self, row, overrides.get(row.name, row.start))
-        # value reference -> getter / setter of the Real variables (set_real and get_real's dispatch)
-        self._real_getters, self._real_setters = _support.real_dispatch(self)
-        by_name = {var.name: vr for vr, var in self.vars.items()}
-        self._input_slots = {by_name[name]: self._zi[name] for name in INPUTS}  # vr -> index in z
-        self._output_rows = {by_name[name]: i for i, name in enumerate(OUTPUT_DEPENDENCIES)}
-
-    # ------------------------------------------------------------ set-up
-
-
-    def _set_parameter(self, name, value):
-        if _support.refuse_fixed_parameter(self, name, value):  # raises if it would change it
-            return
-        self._par[name] = value
-        self._note_parameter(name, value)
-        self._model = self._fast = self._out = None
-
-
-    def _build(self):
-        """(car, stepper) for the current parameters.
-
-        A value that failed its own check, or a combination the physics rejects,
-        is reported by :meth:`_fatal` and raises: fmi2Fatal in pythonfmu 0.7.0.
-        """
-        return _support.build_checked(self, "_model", self._construct)
+    _STALE = ("_fast", "_out")  # made stale by a parameter change, besides _model
 
     def _construct(self):
         phys = self._phys
@@ -159,9 +80,6 @@ class QuarterCar(Fmi2Slave):
         stepper = car.stepper(self._par["internal_step"])
         self._O = car.output_matrix()  # outputs over z
         return car, stepper
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = _support.start_time(self, start_time, "_model")
 
     def exit_initialization_mode(self):
         car, _ = self._build()  # validates; reports and raises if invalid
@@ -175,10 +93,13 @@ class QuarterCar(Fmi2Slave):
         """The inputs by name (from z, where they live)."""
         return {name: float(self._z[i]) for name, i in self._zi.items()}
 
+    def _get_input(self, name):
+        return float(self._z[self._zi[name]])
+
     def _set_input(self, name, value):
         value = float(value)
         if not math.isfinite(value):
-            return _support.refuse_input(self, name, value, INPUT_UNITS[name], self._u[name])
+            return _support.refuse_input(self, name, value, self._u[name])
         if self._bad_inputs:
             self._bad_inputs.pop(name, None)
         i = self._zi[name]
@@ -186,7 +107,7 @@ class QuarterCar(Fmi2Slave):
         self._out = None
 
     def _outputs(self):
-        """The outputs (OUTPUT_DEPENDENCIES order) now, computed once per change."""
+        """The outputs (table order) now, computed once per change."""
         out = self._out
         if out is None:
             if self._model is None:
@@ -197,6 +118,7 @@ class QuarterCar(Fmi2Slave):
 
     # set_real, get_real and do_step are the hot path: they keep pythonfmu's references themselves
     # (see slave_support.keep_on_raise) rather than through a wrapper: one Python call less per FMI call
+    @_support.hot
     def set_real(self, vrs, values):
         try:
             slots, z, zs = self._input_slots, self._z, self._z_spare
@@ -209,16 +131,16 @@ class QuarterCar(Fmi2Slave):
                         continue
                 setter = self._real_setters.get(vr)
                 if setter is None:
-                    raise TypeError(f"{MODEL_NAME}: value reference {vr} is not a settable Real variable "
+                    raise TypeError(f"{type(self).__name__}: value reference {vr} is not a settable Real variable "
                                     "(an input or a parameter)")
                 setter(value)
             self._out = None
-        except BaseException:
-            _support.RAISED.append((self, self.log_queue, type(self)))
-            raise
+        except BaseException as error:
+            raise _support.kept(self, error)
 
 
     # ------------------------------------------------------------ stepping
+    @_support.hot
     def do_step(self, current_time, step_size):
         """One communication step; False (fmi2Discard) leaves state, time and outputs unchanged.
 
@@ -243,11 +165,12 @@ class QuarterCar(Fmi2Slave):
                     self._t = current_time + step_size
                     return True
             return self._checked_step(current_time, step_size)
-        except BaseException:
-            _support.RAISED.append((self, self.log_queue, type(self)))
-            raise
+        except BaseException as error:
+            raise _support.kept(self, error)
 
     def _checked_step(self, current_time, step_size):
+        """Any step the hot path does not take: checked first; the step matrix from the equilibrium (as the
+        hot path, bit for bit), the substeps of the stepper from the unloaded springs."""
         problem = self._refusal(current_time, step_size)
         if problem is None:
             car, stepper = self._build()
@@ -273,9 +196,6 @@ class QuarterCar(Fmi2Slave):
             self._fast = (dt, _support.SAME_STEP * dt, _support.TIME_TOLERANCE * dt, stepper.step_matrix(dt))
         return True
 
-    _refusal = _support.step_refusal
-    _same_step = _support.same_step
-
     # ------------------------------------------------------------ FMU state
     def _get_fmu_state(self):
         return {"par": dict(self._par), "u": dict(self._u), "t": self._t, "dt": self._dt,
@@ -283,20 +203,11 @@ class QuarterCar(Fmi2Slave):
                 "y": self._z[:6].tolist() if self._initialized else None,
                 "bad": dict(self._bad), "bad_inputs": dict(self._bad_inputs)}
 
-    _fmu_state_from_bytes = staticmethod(_support.state_from_bytes)
-
     def _set_fmu_state(self, state):
-        if "invalid" in state or set(state) != set(self._get_fmu_state()):
-            message = (f"{MODEL_NAME} ({self.instance_name}): setFMUstate: "
-                       f"{state.get('invalid', 'not an FMU state of this FMU')}")
-            self._fatal(message)
-            raise ValueError(message)
-        if state["par"] != self._par:
-            self._par = dict(state["par"])
-            self._model = None
+        self._restore_parameters(state)
         self._t, self._dt = state["t"], state["dt"]
         self._fast = self._out = None
-        for name in INPUTS:
+        for name in self._zi:
             self._z[self._zi[name]] = self._z_spare[self._zi[name]] = float(state["u"][name])
         if state["y"] is not None:
             self._z[:6] = self._z_spare[:6] = state["y"]
@@ -306,6 +217,4 @@ class QuarterCar(Fmi2Slave):
         self._initialized = state["initialized"]
 
 
-_support.wrap_calls(QuarterCar, hot=('set_real', 'get_real', 'do_step'))
-if globals() is not locals():  # pythonfmu's re-run of this file at each instantiation
-    QuarterCar = _support.settle_rerun(globals(), locals(), 'QuarterCar')
+QuarterCar = _support.finish(QuarterCar, globals(), locals())

@@ -34,110 +34,51 @@ path, to rounding on the grid path (below).
   pythonfmu 0.7.0 has there); doStep returns fmi2Discard, changing nothing,
   for a step size that is not finite and > 0 or a communication point that
   does not follow the last one.
-
-Keep the class declaration on one line deriving directly from Fmi2Slave
-(pythonfmu finds it with a regex) and no ``from __future__`` import.
 """
-import hashlib
 import importlib
-import importlib.util
 import math
 import os
 import sys
+from importlib.util import module_from_spec, spec_from_file_location
 
-from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Real
+from pythonfmu import DefaultExperiment, Fmi2Causality, Real
 
-# slave_support.py beside this script (in resources/ inside the FMU): loaded by location, once per
-# file, under a name unique to it (see slave_support's docstring).  Not again when pythonfmu re-runs
-# this file in the module's namespace (see the end of the file).  If pythonfmu re-runs it in the
-# namespace of an FMU of another version with this script name (found by name, process-wide), the
-# support comes from the new FMU's resources, which pythonfmu put on sys.path.
-if "_support" not in globals():
-    _SUPPORT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "slave_support.py")
-    _SUPPORT = next((p for p in [_SUPPORT] + [os.path.join(d, "slave_support.py") for d in sys.path
-                                              if isinstance(d, str) and d] if os.path.isfile(p)), _SUPPORT)
-    _SUPPORT_NAME = "fmu_mount_slave_support_" + hashlib.sha1(
-        f"{_SUPPORT}:{os.stat(_SUPPORT).st_mtime_ns}".encode()).hexdigest()[:16]
-    if _SUPPORT_NAME not in sys.modules:
-        _spec = importlib.util.spec_from_file_location(_SUPPORT_NAME, _SUPPORT)
-        _module = importlib.util.module_from_spec(_spec)
-        _spec.loader.exec_module(_module)
-        sys.modules[_SUPPORT_NAME] = _module
-    _support = globals()["_support"] = sys.modules[_SUPPORT_NAME]  # the module namespace, also on a re-run
-
-MODEL_NAME = "RoadProfile"
-START_VALUES_FILE = "start_values.json"
-INPUTS, OUTPUT_DEPENDENCIES, INITIAL_DEPENDENCIES = _support.table.io_dependencies(_support.table.road_io())
-SAME_STEP = _support.SAME_STEP  # relative tolerance for recognising the master's constant step
+if "_support" not in globals():  # slave_support.py beside this script (else on sys.path), once per module: its docstring
+    _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
+    _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
+    _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
 
 
-class RoadProfile(Fmi2Slave):
-    author = "fmu-mount"
-    description = ("ISO 8608 road profile as a sum of harmonics h(s) = sum a_k cos(2 pi n_k s + phi_k) at "
-                   "s = speed * t, with random phases from the seed (same profile as "
-                   "fmu_mount.physics.road.HarmonicRoad for the same parameters). Outputs the exact h and "
-                   "hdot at the current communication point; no inputs.")
+class RoadProfile(_support.Slave):
+    """ISO 8608 road profile as a sum of harmonics h(s) = sum a_k cos(2 pi n_k s + phi_k) at s = speed *
+    t, with random phases from the seed (same profile as fmu_mount.physics.road.HarmonicRoad for the same
+    parameters). Outputs the exact h and hdot at the current communication point; no inputs."""
+
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=20.0, step_size=0.001)
-
-    log = _support.log
-    _fatal = _support.fatal
-    _note_parameter = _support.note_parameter
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        phys = self._phys = _support.load_physics(MODEL_NAME, self.resources)
-        self._road_mod = importlib.import_module(phys.__name__ + ".road")
-        specs = self._road_mod.RoadSpec.SPECS
-        overrides = _support.start_overrides(self.resources, START_VALUES_FILE)
-        unknown = sorted(set(overrides) - set(specs))
-        if unknown:
-            raise RuntimeError(f"{MODEL_NAME}: {START_VALUES_FILE} names unknown parameters {unknown}")
-        self._initialized = False
-        self._road = None
         self._now = None  # (h, hdot) at the current time, computed when first read
         self._grid = None  # GridEvaluator of (road, tb, dt), made when first read on a grid
-        self._t = 0.0
-        self._tb, self._dt, self._k = 0.0, None, 0
-        self._bad = {}  # parameter name -> message, for values that fail their own check
-        self._checks = {name: spec.check for name, spec in specs.items()}
-
-        self._par = {}
-        getters = {"h": self._get_h, "hdot": self._get_hdot}
-        for row in _support.table.road_profile(phys):
-            if row.causality == "output":
-                _support.register_io(self, row, getters[row.name])
-            else:
-                _support.register_parameter(self, row, overrides.get(row.name, row.start))
+        self._road_mod = importlib.import_module(self._phys.__name__ + ".road")
+        self._tb, self._k = 0.0, 0
         # value reference -> zero-argument getter returning a float, for get_real's dispatch
         self._real_getters = {vr: var.getter if var.causality == Fmi2Causality.output
                               else (lambda g=var.getter: float(g()))
                               for vr, var in self.vars.items() if isinstance(var, Real)}
 
-    # ------------------------------------------------------------ set-up
+    def _output_getter(self, i):
+        return (self._get_h, self._get_hdot)[i]
 
+    _STALE = ("_grid", "_now")  # made stale by a parameter change, besides _model
 
-    def _set_parameter(self, name, value):
-        if _support.refuse_fixed_parameter(self, name, value):  # raises if it would change it
-            return
-        self._par[name] = value
-        self._note_parameter(name, value)
-        self._road = None
-        self._grid = None
-        self._now = None
-
-
-    def _build(self):
-        """The HarmonicRoad of the current parameters (RoadSpec validates them).
-
-        A value that failed its own check, or a combination the physics rejects,
-        is reported by :meth:`_fatal` and raises: fmi2Fatal in pythonfmu 0.7.0.
-        """
-        rm = self._road_mod
-        return _support.build_checked(self, "_road", lambda: rm.HarmonicRoad(rm.RoadSpec(**self._par)))
+    def _construct(self):
+        """The HarmonicRoad of the current parameters (RoadSpec validates them)."""
+        return self._road_mod.HarmonicRoad(self._road_mod.RoadSpec(**self._par))
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = self._tb = _support.start_time(self, start_time, "_road")
-        self._dt, self._k = None, 0
+        super().setup_experiment(start_time)
+        self._tb, self._dt, self._k = self._t, None, 0
         self._grid = None
         self._now = None
 
@@ -166,14 +107,14 @@ class RoadProfile(Fmi2Slave):
             now = self._build().height_and_rate(self._t)
         else:
             grid = self._grid
-            if grid is None or grid.road is not self._road or grid.t_base != self._tb or grid.dt != self._dt:
+            if grid is None or grid.road is not self._model or grid.t_base != self._tb or grid.dt != self._dt:
                 grid = self._grid = self._build().on_grid(self._tb, self._dt)
             if grid.t_base + self._k * grid.dt == self._t:  # grid.time(k), inlined
                 now = grid.height_and_rate(self._k)
             else:
-                now = self._road.height_and_rate(self._t)
+                now = self._model.height_and_rate(self._t)
         if not (math.isfinite(now[0]) and math.isfinite(now[1])):  # no NaN with OK: fmi2Fatal instead
-            message = (f"{MODEL_NAME} ({self.instance_name}): the outputs are not finite at t = {self._t!r} s "
+            message = (f"{type(self).__name__} ({self.instance_name}): the outputs are not finite at t = {self._t!r} s "
                        f"(h, hdot = {now[0]!r}, {now[1]!r}): check the parameters")
             self._fatal(message)
             raise ValueError(message)
@@ -192,7 +133,7 @@ class RoadProfile(Fmi2Slave):
             bad = [vr for vr in vrs if vr not in getters]
             if not bad:
                 raise
-            message = (f"{MODEL_NAME} ({self.instance_name}): getReal: value reference {bad[0]!r} is not "
+            message = (f"{type(self).__name__} ({self.instance_name}): getReal: value reference {bad[0]!r} is not "
                        "a Real variable of this model")
             self._fatal(message)
             raise TypeError(message) from None
@@ -220,8 +161,8 @@ class RoadProfile(Fmi2Slave):
         if problem is not None:
             return _support.refuse_step(self, current_time, step_size, problem, "the time stays")
         dt = self._dt
-        if (dt is not None and abs(step_size - dt) <= SAME_STEP * dt
-                and abs(current_time - (self._tb + self._k * dt)) <= SAME_STEP * max(abs(current_time), dt)):
+        if (dt is not None and abs(step_size - dt) <= _support.SAME_STEP * dt
+                and abs(current_time - (self._tb + self._k * dt)) <= _support.SAME_STEP * max(abs(current_time), dt)):
             self._k += 1
         else:  # first step, new step size (or a point off the grid within the tolerance): new base
             self._tb, self._dt, self._k = float(current_time), float(step_size), 1
@@ -234,24 +175,12 @@ class RoadProfile(Fmi2Slave):
         return {"par": dict(self._par), "t": self._t, "tb": self._tb, "dt": self._dt, "k": self._k,
                 "initialized": self._initialized, "bad": dict(self._bad)}
 
-    _fmu_state_from_bytes = staticmethod(_support.state_from_bytes)
-
     def _set_fmu_state(self, state):
-        if "invalid" in state or set(state) != set(self._get_fmu_state()):
-            message = (f"{MODEL_NAME} ({self.instance_name}): setFMUstate: "
-                       f"{state.get('invalid', 'not an FMU state of this FMU')}")
-            self._fatal(message)
-            raise ValueError(message)
-        if state["par"] != self._par:
-            self._par = dict(state["par"])
-            self._road = None
-            self._grid = None
+        self._restore_parameters(state)
         self._t, self._tb, self._dt, self._k = state["t"], state["tb"], state["dt"], state["k"]
         self._bad = dict(state["bad"])
         self._initialized = state["initialized"]
         self._now = None  # the grid is kept if (road, tb, dt) are the same: see _values
 
 
-_support.wrap_calls(RoadProfile, hot=())
-if globals() is not locals():  # pythonfmu's re-run of this file at each instantiation
-    RoadProfile = _support.settle_rerun(globals(), locals(), 'RoadProfile')
+RoadProfile = _support.finish(RoadProfile, globals(), locals())

@@ -1,10 +1,23 @@
-"""What the three pythonfmu slaves share: loading the physics, variable metadata, bad-value
-messages, time checks, and the pythonfmu 0.7.0 workarounds.
+"""What the pythonfmu slaves share: the base class :class:`Slave` (loading the physics, registering the
+variables of the model's table, parameter changes, FMU-state checks), bad-value messages, time checks,
+and the pythonfmu 0.7.0 workarounds.
 
-Shipped in every FMU's ``resources/`` beside the slave script (``fmu_mount.build``) and loaded by
-each script from its own folder by location, under a name unique to that file (the few lines at
-the top of each script), like the physics package: no installed ``fmu_mount`` and no other FMU's
-copy is ever used.  It imports nothing from ``fmu_mount``.
+Shipped in every FMU's ``resources/`` beside the slave script (``fmu_mount.build``) and loaded by each
+script from its own folder by location, once per script module (the few lines at the top of each
+script; not registered in ``sys.modules``), like the physics package: no installed ``fmu_mount`` and no
+other FMU's copy is ever used.  It imports nothing from ``fmu_mount``.
+
+What pythonfmu 0.7.0 requires of a slave script (its ``findClass`` in ``PySlaveInstance.cpp``, and its
+builder's ``get_model_class``), and so what each script keeps:
+
+* the script is imported by its file stem, then run again at every ``fmi2Instantiate`` with the module's
+  dict as globals and a fresh dict as locals; the class used is the one, among the classes left in those
+  locals, whose MRO reaches ``Fmi2Slave`` deepest, taken from the module by that name.  So each script
+  loads this file itself (no import of a shared name: the first FMU's copy would serve every other), once
+  per module (``"_support" not in globals()``), and ends with :func:`finish` (:func:`settle_rerun` on a
+  re-run).  A slave derives from :class:`Slave`; the MRO rule, not a regex on the source, finds it;
+* no ``from __future__`` import (pythonfmu may prepend code to the script);
+* ``description`` and ``default_experiment`` as class attributes (pythonfmu's ``to_xml``).
 """
 import ctypes
 import hashlib
@@ -19,6 +32,8 @@ from pythonfmu import __version__ as PYTHONFMU_VERSION
 from pythonfmu.enums import Fmi2Status
 
 PHYSICS_PACKAGE = "fmu_mount_physics"
+# the start values the builder writes for a design variant, in resources/ (fmu_mount.fmus says the same)
+START_VALUES_FILE = "start_values.json"
 # A communication point is "the expected one" (the start time, or the last point plus the last step)
 # within TIME_TOLERANCE of the step size plus 1e-12 of |t| (a master's k*dt grid and a running sum
 # differ by a few ulps); anything else is a jump and is refused.
@@ -234,9 +249,11 @@ def get_real_rows(self, vrs):
         if out is None:
             out = self._outputs()
         return [out[i] for i in rows]
-    except BaseException:
-        RAISED.append((self, self.log_queue, type(self)))
-        raise
+    except BaseException as error:
+        raise kept(self, error)
+
+
+get_real_rows.keeps_references = True
 
 
 def finite_outputs(self, out):
@@ -270,18 +287,22 @@ def state_from_bytes(data):
 
 def check_state(self, state):
     """Raise (after reporting it) unless ``state`` has the keys of ``self._get_fmu_state()`` (a state
-    of this FMU, as :func:`state_from_bytes` or a host gave it)."""
+    of this FMU, as :func:`state_from_bytes` or a host gave it) and ``self._state_problem(state)`` finds
+    nothing wrong in it."""
     if "invalid" in state or set(state) != set(self._get_fmu_state()):
-        message = (f"{type(self).__name__} ({self.instance_name}): setFMUstate: "
-                   f"{state.get('invalid', 'not an FMU state of this FMU')}")
+        problem = state.get("invalid", "not an FMU state of this FMU")
+    else:
+        problem = self._state_problem(state)
+    if problem:
+        message = f"{type(self).__name__} ({self.instance_name}): setFMUstate: {problem}"
         fatal(self, message)
         raise ValueError(message)
 
 
-def start_time(self, value, built_attr):
+def checked_start_time(self, value):
     """The start time of setup_experiment as a float.  One beyond |t| <= :data:`TIME_MAX` is a bad value
     (``self._bad["startTime"]``, logged): exitInitializationMode then fails, like a bad parameter, and the
-    model (``built_attr``) is built again, checked."""
+    model (``self._model``) is built again, checked."""
     t = float(value)
     if abs(t) <= TIME_MAX:
         self._bad.pop("startTime", None)
@@ -290,7 +311,7 @@ def start_time(self, value, built_attr):
                               f"{TIME_MAX:g} s")
     self.log(f"{type(self).__name__} ({self.instance_name}): setupExperiment: {self._bad['startTime']}; "
              "exitInitializationMode will fail", Fmi2Status.error)
-    setattr(self, built_attr, None)
+    self._model = None
     return 0.0
 
 
@@ -334,10 +355,10 @@ def refuse_step(self, current_time, step_size, problem, unchanged="state, time a
     return False
 
 
-def refuse_input(self, name, value, unit, kept):
-    """Record and log the non-finite value of input ``name`` (``unit``) while its last finite value
-    ``kept`` stays in use; doStep is refused until a finite value is set (``self._bad_inputs``)."""
-    self._bad_inputs[name] = (f"input '{name}' = {value!r} {unit} is invalid: allowed is a finite number; the "
+def refuse_input(self, name, value, kept):
+    """Record and log the non-finite value of input ``name`` while its last finite value ``kept`` stays in
+    use; doStep is refused until a finite value is set (``self._bad_inputs``)."""
+    self._bad_inputs[name] = (f"input '{name}' = {value!r} {self._input_units[name]} is invalid: allowed is a finite number; the "
                               f"last finite value {kept!r} is kept")
     self.log(f"{type(self).__name__} ({self.instance_name}): {self._bad_inputs[name]} and doStep is refused "
              f"(fmi2Discard) until '{name}' is set to a finite value", Fmi2Status.error)
@@ -364,24 +385,37 @@ PYTHONFMU_CALLS = ("setup_experiment", "enter_initialization_mode", "exit_initia
 RAISED = []  # (instance, log queue, class) once per exception pythonfmu saw
 
 
+def kept(self, error):
+    """``error``, once the references pythonfmu will release twice are taken (:data:`RAISED`): a method
+    pythonfmu calls ends with ``except BaseException as error: raise kept(self, error)``."""
+    RAISED.append((self, self.log_queue, type(self)))
+    return error
+
+
 def keep_on_raise(method):
     """``method`` taking the references pythonfmu will release twice when it raises."""
     def call(self, *args):
         try:
             return method(self, *args)
-        except BaseException:
-            RAISED.append((self, self.log_queue, type(self)))
-            raise
+        except BaseException as error:
+            raise kept(self, error)
     call.__name__, call.__doc__ = method.__name__, method.__doc__
     return call
 
 
-def wrap_calls(cls, hot=()):
-    """Wrap the methods pythonfmu calls in :func:`keep_on_raise`, except the ``hot`` ones, which
-    append to :data:`RAISED` themselves (one Python call less per FMI call)."""
+def hot(method):
+    """Mark ``method`` (one pythonfmu calls) as appending to :data:`RAISED` itself when it raises: one
+    Python call less per FMI call than the :func:`keep_on_raise` wrapper :func:`finish` gives the others."""
+    method.keeps_references = True
+    return method
+
+
+def wrap_calls(cls):
+    """Wrap the methods pythonfmu calls in :func:`keep_on_raise`, except the :func:`hot` ones."""
     for name in PYTHONFMU_CALLS:
-        if name not in hot:
-            setattr(cls, name, keep_on_raise(getattr(cls, name)))
+        method = getattr(cls, name)
+        if not getattr(method, "keeps_references", False):
+            setattr(cls, name, keep_on_raise(method))
 
 
 def settle_rerun(namespace_globals, namespace_locals, class_name):
@@ -412,3 +446,110 @@ def settle_rerun(namespace_globals, namespace_locals, class_name):
         for _ in range(EXIT_PIN):
             ctypes.pythonapi.Py_IncRef(dict_object)
     return namespace_globals[class_name]
+
+
+def finish(cls, namespace_globals, namespace_locals):
+    """The slave class ``cls`` (the last statement of its script: ``X = finish(X, globals(), locals())``).
+
+    At the import, ``cls`` with the methods pythonfmu calls wrapped (:func:`wrap_calls`); on pythonfmu's
+    re-run of the script (``globals() is not locals()``), the class made at import
+    (:func:`settle_rerun`)."""
+    if namespace_globals is not namespace_locals:
+        return settle_rerun(namespace_globals, namespace_locals, cls.__name__)
+    wrap_calls(cls)
+    return cls
+
+
+# ------------------------------------------------------------------ the base class
+class Slave(Fmi2Slave):
+    """What every slave does alike.  ``__init__`` loads the physics (``self._phys``), registers the rows
+    of the model's variable table (``variables.TABLES[class name]``, without the native-only rows: the
+    value references are the row numbers) with the start values of ``resources/START_VALUES_FILE``, and
+    sets the state every slave keeps: the time ``_t``, the step ``_dt`` last used, ``_initialized``, the
+    model built from the parameters ``_model`` (None when they changed), the parameter values ``_par``
+    and their checks ``_checks``, the bad parameters ``_bad`` and inputs ``_bad_inputs`` (name ->
+    message), the inputs' units ``_input_units`` and the outputs' names ``_output_names`` (in table
+    order), name -> value reference ``_vr``, value reference -> getter/setter of the Real variables and
+    output value reference -> index in ``_outputs()`` (:func:`get_real_rows`).
+
+    A slave's docstring is its FMU's ``description``.  It gives ``_construct()`` (its model from ``_par``), ``_outputs()`` (the outputs in table order)
+    or its own ``_output_getter``, ``_get_input(name)``/``_set_input(name, value)`` if it has inputs, and
+    ``_STALE``: what else a parameter change makes stale (set to None)."""
+
+    author = "fmu-mount"
+    _STALE = ()
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.description = " ".join(cls.__doc__.split())  # the FMU's description: the class docstring
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        model = type(self).__name__
+        self._phys = load_physics(model, self.resources)
+        self._t, self._dt, self._initialized, self._model = 0.0, None, False, None
+        self._par, self._bad, self._bad_inputs = {}, {}, {}
+        rows = [r for r in table.TABLES[model](self._phys) if not r.native_only]
+        self._checks = {r.name: r.spec.check for r in rows if r.causality == "parameter"}
+        overrides = start_overrides(self.resources, START_VALUES_FILE)
+        unknown = sorted(set(overrides) - set(self._checks))
+        if unknown:
+            raise RuntimeError(f"{model}: {START_VALUES_FILE} names unknown parameters {unknown}")
+        self._input_units = {r.name: r.unit for r in rows if r.causality == "input"}
+        outputs = [r.name for r in rows if r.causality == "output"]
+        for row in rows:
+            if row.causality == "input":
+                register_io(self, row, lambda n=row.name: self._get_input(n),
+                            lambda value, n=row.name: self._set_input(n, value))
+            elif row.causality == "output":
+                register_io(self, row, self._output_getter(outputs.index(row.name)))
+            else:
+                register_parameter(self, row, overrides.get(row.name, row.start))
+        self._real_getters, self._real_setters = real_dispatch(self)
+        self._vr = {var.name: vr for vr, var in self.vars.items()}  # name -> value reference
+        self._output_names = tuple(outputs)
+        self._output_rows = {self._vr[name]: i for i, name in enumerate(outputs)}
+
+    def _output_getter(self, i):
+        """The getter of the ``i``-th output."""
+        return lambda: self._outputs()[i]
+
+    def _set_parameter(self, name, value):
+        if refuse_fixed_parameter(self, name, value):  # raises if it would change it
+            return
+        self._par[name] = value
+        self._note_parameter(name, value)
+        self._model = None
+        for attr in self._STALE:
+            setattr(self, attr, None)
+
+    def _build(self):
+        """The model of the current parameters (``self._model``, made by ``self._construct()``): see
+        :func:`build_checked`."""
+        return build_checked(self, "_model", self._construct)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t = checked_start_time(self, start_time)
+
+    def _restore_parameters(self, state):
+        """The start of ``_set_fmu_state``: ``state`` checked (:func:`check_state`) and its parameters
+        restored (what they make stale cleared when they differ)."""
+        self._check_state(state)
+        if state["par"] != self._par:
+            self._par = dict(state["par"])
+            self._model = None
+            for attr in self._STALE:
+                setattr(self, attr, None)
+
+    def _state_problem(self, state):
+        """What is wrong in a restored FMU state with the right keys (:func:`check_state`), or None."""
+        return None
+
+    log = log
+    _fatal = fatal
+    _note_parameter = note_parameter
+    get_real = get_real_rows
+    _refusal = step_refusal
+    _same_step = same_step
+    _check_state = check_state
+    _fmu_state_from_bytes = staticmethod(state_from_bytes)

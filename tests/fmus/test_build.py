@@ -274,21 +274,25 @@ def test_physics_shipped_in_resources(fmu_dir):
 
 
 def test_slave_sources_follow_pythonfmu_rules():
-    """pythonfmu 0.7.0's binary finds the class with ^class (\\w+)\\(\\s*Fmi2Slave\\s*\\)\\s*: and
-    imports the script by its stem: exactly one such class per script, named like the model, unique
-    stems, no `from __future__` (pythonfmu may prepend code), and each script's constants agree
-    with fmu_mount.fmus."""
+    """pythonfmu 0.7.0 imports the script by its stem and its binary takes, of the classes the script
+    leaves in its namespace, the one whose MRO reaches Fmi2Slave deepest (its builder: the unique
+    deepest Fmi2Slave subclass of the module): exactly one class per script, a slave class named like
+    the model, unique stems, no `from __future__` (pythonfmu may prepend code), no fmu_mount import,
+    and the shared support's constants agree with fmu_mount.fmus."""
     import importlib
+
+    from pythonfmu import Fmi2Slave
 
     assert len(set(SLAVES.values())) == len(SLAVES)
     for model in MODELS:
         src = script_path(model).read_text()
-        assert re.findall(r"^class (\w+)\(\s*Fmi2Slave\s*\)\s*:", src, re.M) == [model]
+        assert re.findall(r"^class (\w+)\(", src, re.M) == [model]
         assert not re.search(r"^from __future__", src, re.M)
         assert not re.search(r"^\s*(import|from) fmu_mount", src, re.M)
         mod = importlib.import_module(f"fmu_mount.fmus.{SLAVES[model]}")
-        assert (mod.MODEL_NAME, mod._support.PHYSICS_PACKAGE, mod.START_VALUES_FILE) == (
-            model, PHYSICS_PACKAGE, START_VALUES_FILE)
+        slaves = [name for name, value in vars(mod).items() if isinstance(value, type) and issubclass(value, Fmi2Slave)]
+        assert slaves == [model]
+        assert (mod._support.PHYSICS_PACKAGE, mod._support.START_VALUES_FILE) == (PHYSICS_PACKAGE, START_VALUES_FILE)
 
 
 def test_docs_generated(fmu_dir):
