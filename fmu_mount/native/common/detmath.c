@@ -17,6 +17,26 @@
 /* nearest integer (ties up); floor is exact in IEEE arithmetic */
 static double nearest(double x) { return floor(x + 0.5); }
 
+/* 1/n! for n = 0..18 (n! is an exact double up to 18!, so each is the correctly rounded 1/n!) */
+static const double INV_FACT[19] = {
+    1.0, 1.0, 1.0 / 2.0, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0, 1.0 / 720.0, 1.0 / 5040.0, 1.0 / 40320.0,
+    1.0 / 362880.0, 1.0 / 3628800.0, 1.0 / 39916800.0, 1.0 / 479001600.0, 1.0 / 6227020800.0,
+    1.0 / 87178291200.0, 1.0 / 1307674368000.0, 1.0 / 20922789888000.0, 1.0 / 355687428096000.0,
+    1.0 / 6402373705728000.0};
+
+/* sum_{j=0}^{J} c_j x^j by Horner from the highest term, c_j = s_j / (low + step j)!, low + step J = high,
+ * s_j = first (ratio)^j with ratio +1 or -1: a Taylor series of exp, sin or cos (signs are exact) */
+static double taylor(double x, int low, int high, int step, double first, double ratio)
+{
+    double sign = ((high - low) / step) % 2 ? first * ratio : first; /* s_J */
+    double p = sign * INV_FACT[high];
+    for (int n = high - step; n >= low; n -= step) {
+        sign *= ratio;
+        p = p * x + sign * INV_FACT[n];
+    }
+    return p;
+}
+
 void det_sincos(double x, double *s, double *c)
 {
     if (!isfinite(x)) { /* sin and cos of inf or NaN are NaN (and the quadrant below needs a finite k) */
@@ -27,24 +47,8 @@ void det_sincos(double x, double *s, double *c)
     double r = (((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3) - k * PIO2_4;
     double r2 = r * r;
     /* sin r = r + r^3 P(r^2), P = -1/3! + r^2/5! - ... + r^14/17!;  cos r = 1 + r^2 Q(r^2),
-     * Q = -1/2! + r^2/4! - ... - r^16/18!  (Horner; the factorials are exact doubles) */
-    double p = 1.0 / 355687428096000.0;      /* 1/17! */
-    p = p * r2 - 1.0 / 1307674368000.0;      /* 1/15! */
-    p = p * r2 + 1.0 / 6227020800.0;         /* 1/13! */
-    p = p * r2 - 1.0 / 39916800.0;           /* 1/11! */
-    p = p * r2 + 1.0 / 362880.0;             /* 1/9! */
-    p = p * r2 - 1.0 / 5040.0;               /* 1/7! */
-    p = p * r2 + 1.0 / 120.0;                /* 1/5! */
-    p = p * r2 - 1.0 / 6.0;                  /* 1/3! */
-    double q = -1.0 / 6402373705728000.0;    /* 1/18! */
-    q = q * r2 + 1.0 / 20922789888000.0;     /* 1/16! */
-    q = q * r2 - 1.0 / 87178291200.0;        /* 1/14! */
-    q = q * r2 + 1.0 / 479001600.0;          /* 1/12! */
-    q = q * r2 - 1.0 / 3628800.0;            /* 1/10! */
-    q = q * r2 + 1.0 / 40320.0;              /* 1/8! */
-    q = q * r2 - 1.0 / 720.0;                /* 1/6! */
-    q = q * r2 + 1.0 / 24.0;                 /* 1/4! */
-    q = q * r2 - 0.5;                        /* 1/2! */
+     * Q = -1/2! + r^2/4! - ... - r^16/18! */
+    double p = taylor(r2, 3, 17, 2, -1.0, -1.0), q = taylor(r2, 2, 18, 2, -1.0, -1.0);
     double sin_r = r + (r * r2) * p, cos_r = 1.0 + r2 * q;
     /* the quadrant k mod 4 (k is an integer-valued double; fmod is exact) */
     double m = fmod(k, 4.0);
@@ -80,12 +84,7 @@ static double det_exp(double z)
     double k = nearest(z * INV_LN2);
     double r = (z - k * LN2_1) - k * LN2_2;
     /* exp r = 1 + r (1 + r/2! + ... + r^12/13!), |r| <= ln2/2 (to rounding) */
-    double p = 1.0 / 6227020800.0;             /* 1/13! */
-    static const double inv_fact[12] = {1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
-                                        1.0 / 40320.0, 1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0,
-                                        1.0 / 6.0, 0.5, 1.0};  /* 1/12! .. 1/1! */
-    for (int i = 0; i < 12; i++) p = p * r + inv_fact[i];
-    return ldexp(1.0 + r * p, (int)k);
+    return ldexp(1.0 + r * taylor(r, 1, 13, 1, 1.0, 1.0), (int)k);
 }
 
 double det_pow(double x, double y)
