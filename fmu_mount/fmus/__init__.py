@@ -9,10 +9,9 @@ and ``slave_support.py`` (:data:`SUPPORT_FILE`, the plumbing they share:
 metadata helpers, bad-value messages, pythonfmu workarounds) from their own
 folder.
 
-Each slave module also declares, as plain constants the builder reads,
-``MODEL_NAME``, ``INPUTS``, ``OUTPUT_DEPENDENCIES`` (output -> {input:
-dependenciesKind}) and ``INITIAL_DEPENDENCIES`` (output -> inputs it depends
-on in Initialization Mode, besides the parameters).
+A slave's variables are the rows of its model's table in ``variables.py``
+(:data:`TABLE_FILE`), which the builder also reads for the inputs, the
+outputs' dependencies and their dependencies in Initialization Mode.
 """
 from pathlib import Path
 
@@ -30,7 +29,7 @@ SLAVES = {
 MODELS = tuple(SLAVES)
 
 # Name of the physics package inside resources/, and of the optional file of
-# start-value overrides (design variants); each slave repeats these names.
+# start-value overrides (design variants); slave_support.py repeats these names.
 PHYSICS_PACKAGE = "fmu_mount_physics"
 START_VALUES_FILE = "start_values.json"
 # The plumbing the slaves share, shipped beside each script (each loads it from its own folder).

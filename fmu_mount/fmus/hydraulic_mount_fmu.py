@@ -48,12 +48,13 @@ import numpy as np
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-if "_support" not in globals():  # slave_support.py beside this script (else on sys.path), once per module: its docstring
+if "_support" not in globals():  # slave_support.py beside this script, once per module: see its docstring
     _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
     _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
     _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
 
 N_MAX = _support.table.MOUNT_N_MAX  # channels
+
 
 class HydraulicMount(_support.Slave):
     """Hydraulic engine mount with 1-4 parallel inertia channels and an optional decoupler (Lin 2023).
@@ -136,8 +137,8 @@ class HydraulicMount(_support.Slave):
     def _warn(self, cause, t, text):
         self._warned.add(cause)
         self._set_watches()
-        self.log(f"{type(self).__name__} ({self.instance_name}): at t = {t:.10g} s the run leaves the model's validity: "
-                 f"{text}; logged once per instance", Fmi2Status.warning)
+        self.log(f"{type(self).__name__} ({self.instance_name}): at t = {t:.10g} s the run leaves the model's "
+                 f"validity: {text}; logged once per instance", Fmi2Status.warning)
 
     @staticmethod
     def _fixed_rows(mount):
@@ -192,7 +193,7 @@ class HydraulicMount(_support.Slave):
         if name == "x":
             self._x_now = value
         if self._z is not None:
-            self._z[self._input_slots[self._vr[name]]] = value
+            self._z[-2 if name == "x" else -1] = value
         self._out = None
 
     # ------------------------------------------------------------ outputs
@@ -225,7 +226,7 @@ class HydraulicMount(_support.Slave):
                 i = self._input_slots.get(vr)
                 if i is not None and not self._bad_inputs and z is not None:
                     value = float(value)
-                    if value - value == 0.0:  # finite: _set_x / _set_v, inline
+                    if value - value == 0.0:  # finite: _set_input, inline
                         if i == -2:
                             self.x = self._x_now = value
                         else:

@@ -37,7 +37,7 @@ from importlib.util import module_from_spec, spec_from_file_location
 import numpy as np
 from pythonfmu import DefaultExperiment
 
-if "_support" not in globals():  # slave_support.py beside this script (else on sys.path), once per module: its docstring
+if "_support" not in globals():  # slave_support.py beside this script, once per module: see its docstring
     _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
     _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
     _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module

@@ -14,8 +14,11 @@ builder's ``get_model_class``), and so what each script keeps:
   dict as globals and a fresh dict as locals; the class used is the one, among the classes left in those
   locals, whose MRO reaches ``Fmi2Slave`` deepest, taken from the module by that name.  So each script
   loads this file itself (no import of a shared name: the first FMU's copy would serve every other), once
-  per module (``"_support" not in globals()``), and ends with :func:`finish` (:func:`settle_rerun` on a
-  re-run).  A slave derives from :class:`Slave`; the MRO rule, not a regex on the source, finds it;
+  per module (``"_support" not in globals()``): from the script's folder, else from ``sys.path``, where
+  pythonfmu puts the FMU's resources when it re-runs the script in the module of another version's FMU
+  with this stem (``__file__`` then names that one's folder); and ends with :func:`finish`
+  (:func:`settle_rerun` on a re-run).  A slave derives from :class:`Slave`: the MRO rule finds it (0.7.0's
+  binary has no regex on the source, whatever older pythonfmu docs say);
 * no ``from __future__`` import (pythonfmu may prepend code to the script);
 * ``description`` and ``default_experiment`` as class attributes (pythonfmu's ``to_xml``).
 """
@@ -358,8 +361,8 @@ def refuse_step(self, current_time, step_size, problem, unchanged="state, time a
 def refuse_input(self, name, value, kept):
     """Record and log the non-finite value of input ``name`` while its last finite value ``kept`` stays in
     use; doStep is refused until a finite value is set (``self._bad_inputs``)."""
-    self._bad_inputs[name] = (f"input '{name}' = {value!r} {self._input_units[name]} is invalid: allowed is a finite number; the "
-                              f"last finite value {kept!r} is kept")
+    self._bad_inputs[name] = (f"input '{name}' = {value!r} {self._input_units[name]} is invalid: allowed is a "
+                              f"finite number; the last finite value {kept!r} is kept")
     self.log(f"{type(self).__name__} ({self.instance_name}): {self._bad_inputs[name]} and doStep is refused "
              f"(fmi2Discard) until '{name}' is set to a finite value", Fmi2Status.error)
 
@@ -472,9 +475,10 @@ class Slave(Fmi2Slave):
     order), name -> value reference ``_vr``, value reference -> getter/setter of the Real variables and
     output value reference -> index in ``_outputs()`` (:func:`get_real_rows`).
 
-    A slave's docstring is its FMU's ``description``.  It gives ``_construct()`` (its model from ``_par``), ``_outputs()`` (the outputs in table order)
-    or its own ``_output_getter``, ``_get_input(name)``/``_set_input(name, value)`` if it has inputs, and
-    ``_STALE``: what else a parameter change makes stale (set to None)."""
+    A slave's docstring is its FMU's ``description``.  It gives ``_construct()`` (its model from ``_par``),
+    ``_outputs()`` (the outputs in table order) or its own ``_output_getter``, ``_get_input(name)`` and
+    ``_set_input(name, value)`` if it has inputs, and ``_STALE``: what else a parameter change makes stale
+    (set to None)."""
 
     author = "fmu-mount"
     _STALE = ()
