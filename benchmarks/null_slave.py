@@ -9,8 +9,8 @@ store, getters return what was stored (outputs 0), ``do_step`` does nothing.
 So a step through fmpy costs only the FMI/pythonfmu/fmpy plumbing of the same
 interface: the denominator of the benchmark's ratios.
 
-Keep the class declaration on one line deriving directly from Fmi2Slave
-(pythonfmu finds the class with a regex).
+One class deriving from Fmi2Slave (pythonfmu 0.7.0 takes the script's deepest
+Fmi2Slave subclass: fmu_mount/fmus/slave_support.py says what it requires).
 """
 import json
 import os
