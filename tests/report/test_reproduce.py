@@ -3,7 +3,10 @@ figures, the per-scenario FMU folder, and the step metrics it reads.
 
 The quick mode runs every paper scenario on coarse grids and short runs, so the numbers are not the
 reference ones; what is asserted is that every section, number row, claim and figure is produced from
-the runs (the full run is the README's main job).
+the runs (the full run is the README's main job).  The FMU folders are the main job's (``make results``):
+the rig sweeps it lists in NATIVE_SCENARIOS run with the native FMUs, so the section "The two FMU
+runtimes" reruns them with both runtimes here too, and one further scenario runs from a copy of the
+pythonfmu folder.
 """
 import json
 import re
@@ -23,6 +26,9 @@ from fmu_mount.scenarios.runner import mount_parameters
 
 pytestmark = pytest.mark.fmu
 OTHER = "fig13_step_half_diameter"  # run from a second FMU folder
+ROOT = Path(__file__).resolve().parents[2]
+# the scenarios `make results` runs with the native FMUs (the Makefile's NATIVE_SCENARIOS)
+NATIVE = tuple(re.search(r"^NATIVE_SCENARIOS \?= (.+)$", (ROOT / "Makefile").read_text(), re.M).group(1).split())
 
 
 @pytest.fixture(scope="module")
@@ -34,10 +40,11 @@ def other_fmu_dir(fmu_dir, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def report_dir(fmu_dir, other_fmu_dir, tmp_path_factory):
+def report_dir(fmu_dir, native_fmu_dir, other_fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
+    native = [a for n in NATIVE for a in ("--fmu-dir-for", f"{n}={native_fmu_dir}")]
     assert main(["reproduce", "--quick", "-o", str(out), "--fmu-dir", str(fmu_dir),
-                 "--fmu-dir-for", f"{OTHER}={other_fmu_dir}"]) == 0
+                 "--fmu-dir-for", f"{OTHER}={other_fmu_dir}", *native]) == 0
     return out
 
 
@@ -146,7 +153,7 @@ def test_rejudged_and_new_rows(report_dir):
     assert f"{ref['p1_min'] / 1e3:.0f} kPa" in _one(claims, "2.1, Fig. 2 (validity)", "vapour")["reason"]
 
 
-def test_figures_runs_and_fmu_folders(report_dir, fmu_dir, other_fmu_dir):
+def test_figures_runs_and_fmu_folders(report_dir, fmu_dir, native_fmu_dir, other_fmu_dir):
     text = (report_dir / "report.md").read_text()
     images = re.findall(r"!\[[^\]]*\]\((figures/[^)]+)\)", text)
     # Figs. 2 (two), 3, 4, 8, 9a-e; 10 (two), 11 (two), 12, 13a-e; 15, 16a-e; the amplitude section's
@@ -158,10 +165,16 @@ def test_figures_runs_and_fmu_folders(report_dir, fmu_dir, other_fmu_dir):
     for name in SCENARIOS:
         summary = json.loads((report_dir / "runs" / name / "summary.json").read_text())
         assert summary["scenario"] == name and summary["simulated_time_s"] > 0
-        folder = other_fmu_dir if name == OTHER else fmu_dir
+        folder = other_fmu_dir if name == OTHER else native_fmu_dir if name in NATIVE else fmu_dir
         assert re.search(rf"\| {name} \| \d+ \| {re.escape(str(folder))} \|", text), name
     assert not list(Path(report_dir).glob(".reproduce-*"))
     assert set(SCENARIOS) == {n for s in SECTIONS for n in s.scenarios}
+    # the scenarios run natively are rerun with both runtimes, and agree
+    claims = json.loads((report_dir / "claims.json").read_text())
+    agreement = {c["where"].removeprefix("fmu-mount runtimes: "): c["verdict"] for c in claims
+                 if c["where"].startswith("fmu-mount runtimes: ")}
+    assert "## The two FMU runtimes" in text and set(NATIVE) <= set(agreement)
+    assert set(agreement.values()) == {"reproduced"}, agreement
 
 
 def test_final_F_is_the_static_force(report_dir):
