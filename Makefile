@@ -28,9 +28,10 @@ results: $(BIN)/.installed-main
 	$(BIN)/fmu-mount reproduce -o $(OUT) --fmu-dir build/fmus \
 	    $(foreach s,$(NATIVE_SCENARIOS),--fmu-dir-for $(s)=build/fmus-native)
 
-# Test suite (pytest), the command .ci/run executes.
+# Test suite (pytest), the command .ci/run executes.  pytest-xdist, one unit of work per module except the
+# slow tests that need no module fixture, the units with a slow test first (tests/conftest.py).
 test: $(BIN)/.installed
-	$(BIN)/python -m pytest -q -n auto --dist loadscope
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup --no-loadscope-reorder
 
 # libFuzzer (clang, ASan + UBSan) over FMI 2.0 and 3.0 call scripts of each native model, FUZZ_SECONDS per
 # target (6 targets); findings go to build/fuzz/ (tests/fuzz/harness.py)

@@ -5,6 +5,13 @@ subprocess (a pythonfmu build imports the slave scripts by their file stem; buil
 process would leave those modules cached there), into a folder of the run's temporary directory.
 Under pytest-xdist (``make test`` runs ``-n auto``) that folder is shared by the workers: the first
 worker to need it builds it under a file lock, the others wait for it and reuse it.
+
+How ``make test`` spreads the tests over the xdist workers (``--dist loadgroup --no-loadscope-reorder``,
+:func:`pytest_collection_modifyitems`): a module is one unit of work (one worker runs it, so its module
+fixtures are computed once), except a test marked ``slow`` that needs no module-, class- or
+package-scoped fixture, which is a unit by itself (any worker may take it, beside the rest of its
+module); the units holding a ``slow`` test are handed out first, the rest in collection order, so no
+long unit starts when the other worker has nothing left to do.
 """
 import os
 import shutil
@@ -17,6 +24,26 @@ from filelock import FileLock
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILT_DESIGNS = ("C4", "C9")
+
+
+def _shared_scope(item) -> bool:
+    """Whether ``item`` uses a fixture shared by the tests of a module, class or package (autouse ones
+    aside: they are cheap set-ups that run again on another worker)."""
+    return any(defs[-1].scope in ("module", "class", "package") and not getattr(defs[-1], "_autouse", False)
+               for defs in item._fixtureinfo.name2fixturedefs.values() if defs)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Units of work for pytest-xdist's loadgroup scheduling and their order (module docstring)."""
+    units = {}
+    for item in items:
+        alone = item.get_closest_marker("slow") is not None and not _shared_scope(item)
+        unit = item.nodeid if alone else item.nodeid.split("::", 1)[0]
+        if not alone:
+            item.add_marker(pytest.mark.xdist_group(unit))
+        units.setdefault(unit, []).append(item)
+    slow = {u: any(i.get_closest_marker("slow") for i in members) for u, members in units.items()}
+    items[:] = [i for u in sorted(units, key=lambda u: not slow[u]) for i in units[u]]
 
 
 def _built_once(tmp_path_factory, name: str, options, docs: bool = False) -> Path:

@@ -56,6 +56,7 @@ def test_the_readme_has_its_blocks():
     assert len((ROOT / "README.md").read_text().splitlines()) < 120
 
 
+@pytest.mark.slow
 @pytest.mark.fmu
 def test_readme_blocks_run_as_pasted(project):
     cwd, env = project

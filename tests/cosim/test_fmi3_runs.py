@@ -143,6 +143,7 @@ def test_run_scenario_records_runtime_and_fmi_version(native_fmu_dir, native_fmi
     assert files["2.0"] == files["3.0"]
 
 
+@pytest.mark.slow
 def test_the_fmi3_folder_is_built_with_fmi3_fmus(tmp_path, monkeypatch):
     """`fmu-mount run ... --fmu-dir build/fmus-native-fmi3` on a machine without that folder builds the
     FMI 3.0 native FMUs there (not the default runtime's FMI 2.0 ones)."""

@@ -20,6 +20,7 @@ def mount_fmu_dir(fmu_dir):
 @pytest.mark.parametrize("flat", [{"channel_loss_coefficient": 1.5},
                                   {"channel_loss_coefficient": 1.5, "cavitation": "on"}],
                          ids=["K=1.5", "K=1.5+cavitation"])
+@pytest.mark.slow
 def test_sine_dwell_matches_the_amplitude_stiffness(mount_fmu_dir, flat):
     """1 mm sine dwells (communication step = internal step 1e-4 s, 0.5 s and >= 10 cycles to settle,
     5 cycles fitted) agree with the harmonic balance within the issue's 0.5 % and 0.5 deg

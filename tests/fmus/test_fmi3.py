@@ -173,6 +173,7 @@ def test_cs_step_same_as_fmi2(native_fmus, parameters, step_m):
 
 
 # ------------------------------------------------------------------ Model Exchange
+@pytest.mark.slow
 @pytest.mark.parametrize("design", DESIGNS)
 def test_model_exchange_dynamic_stiffness(native_fmus, design):
     """fmpy's CVode on the FMI 3.0 Model Exchange interface: K* at 15 Hz (1 mm) within 0.2 % in
@@ -436,6 +437,7 @@ def test_coupled_class_c_run_same_as_fmi2(native_fmus, mode):
     assert np.ptp(runs[3]["mount.F"]) > 10.0  # the road excites the mount: not a trivial comparison
 
 
+@pytest.mark.slow
 def test_build_fmus_cli_fmi_version_3(tmp_path):
     """`python build_fmus.py --out DIR --runtime native --fmi-version 3` writes the three FMI 3.0 FMUs
     (valid, with their reference results); --fmi-version 3 without --runtime native is refused."""
@@ -455,6 +457,7 @@ def test_build_fmus_cli_fmi_version_3(tmp_path):
     assert not (tmp_path / "bad" / "HydraulicMount.fmu").exists()
 
 
+@pytest.mark.slow
 def test_platforms_give_every_fmi3_folder_with_every_function(tmp_path):
     """--platforms linux64,win64,darwin64 (as for FMI 2.0): binaries in x86_64-linux, x86_64-windows,
     x86_64-darwin and aarch64-darwin (one thin slice each), every one exporting every function of
@@ -502,6 +505,7 @@ def test_fmi3_instance_sets_by_name_and_names_what_is_wrong(native_fmus):
         inst.close()
 
 
+@pytest.mark.slow
 def test_win64_binary_under_wine_gives_the_linux_numbers(tmp_path):
     """The x86_64-windows binary of an FMI 3.0 FMU built with --platforms linux64,win64, driven by the
     Windows build of host3.c under wine, gives the x86_64-linux binary's outputs bit for bit (inputs

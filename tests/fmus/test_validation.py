@@ -29,6 +29,7 @@ def dwell(fmu, f, A, *, parameters=None, outputs=None):
     return d.K, d
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("design", ["C1", "C4", "C9"])
 def test_sine_dwell_matches_exact_dynamic_stiffness(fmu_dir, design):
     """|K*| within 0.2 % and loss angle within 0.2 deg at 8 frequencies in 1-50 Hz (dt = 1e-4 s).
@@ -90,6 +91,7 @@ def test_linear_decoupler_matches_exact(fmu_dir):
         assert abs(math.degrees(math.atan2(K.imag, K.real) - math.atan2(Ke.imag, Ke.real))) < 0.2
 
 
+@pytest.mark.slow
 def test_limited_decoupler_amplitude_dependence_and_flow_share(fmu_dir):
     """decoupler_mode = limited: |K*| at 15 Hz differs by more than 5 % between 0.1 mm and 1 mm, and the
     decoupler moves under 10 % of the channel volume (mean |q_d| / mean |q_channel|) at 5 Hz / 3 mm and

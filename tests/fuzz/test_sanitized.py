@@ -58,6 +58,7 @@ def _run(exe, *args):
     return done.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model,version", TARGETS)
 def test_hostile_states_never_break_memory_or_promises(harnesses, model, version):
     out = _run(harnesses[model, version], "mutate", 21, MUTATIONS)

@@ -13,6 +13,7 @@ from fmu_mount.build.native import build_native_fmu
 pytestmark = pytest.mark.fmu
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model", sorted(MODEL_FILES))
 @pytest.mark.parametrize("platform, archs", [("win64", {"x86_64"}), ("darwin64", {"x86_64", "arm64"})])
 def test_fmu_sources_cross_compile(tmp_path, model, platform, archs):

@@ -122,6 +122,7 @@ def test_universal_binary_layout():
 
 
 # ------------------------------------------------------------------ cross builds (ziglang)
+@pytest.mark.slow
 @pytest.mark.parametrize("platform, archs", [("win64", {"x86_64"}), ("darwin64", {"x86_64", "arm64"})])
 def test_cross_build_exports(tmp_path, platform, archs):
     lib = cross([EXPORTS_C], tmp_path / f"lib{tc.PLATFORMS[platform].suffix}", platform)

@@ -27,7 +27,7 @@ from fmu_mount import toolchain as tc
 from fmu_mount.build.native import build_native_fmu
 from tests.support.wine import find_wine
 
-pytestmark = pytest.mark.fmu
+pytestmark = [pytest.mark.fmu, pytest.mark.slow]  # each test runs wine
 HOST_C = Path(__file__).resolve().parents[1] / "fmus" / "c_host" / "host.c"
 
 

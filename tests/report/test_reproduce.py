@@ -24,7 +24,7 @@ from fmu_mount.report.reproduce import SCENARIOS, SECTIONS, find_scenario_dir
 from fmu_mount.scenarios import load_scenario
 from fmu_mount.scenarios.runner import mount_parameters
 
-pytestmark = pytest.mark.fmu
+pytestmark = [pytest.mark.fmu, pytest.mark.slow]  # every test but the last reads the quick reproduction
 OTHER = "fig13_step_half_diameter"  # run from a second FMU folder
 ROOT = Path(__file__).resolve().parents[2]
 # the scenarios `make results` runs with the native FMUs (the Makefile's NATIVE_SCENARIOS)

@@ -10,6 +10,7 @@ pytestmark = pytest.mark.fmu
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios" / "paper"
 
 
+@pytest.mark.slow
 def test_runtimes_agree_on_the_report_scenarios(fmu_dir, native_fmu_dir, tmp_path):
     """A step and a rig sweep with the limited decoupler, each run with both runtimes: the claims are
     'reproduced' (every deviation within 1e-9), the table lists each scenario, no figure."""
