@@ -361,11 +361,11 @@ def test_fmus_run_with_only_fmpy_and_numpy(fmu_dir, tmp_path):
     shipped reference to the reference's 12 significant digits (1e-9 of the peak, allowing for a
     different numpy build)."""
     env_dir = tmp_path / "venv"
-    venv.create(env_dir, with_pip=True, clear=True)
+    venv.create(env_dir, with_pip=False, clear=True)  # not even pip in it: this pip installs into it
     py = env_dir / "bin" / "python"
     clean_env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
-    subprocess.run([str(py), "-m", "pip", "install", "--quiet", "fmpy==0.3.32", "numpy"], check=True,
-                   env=clean_env, cwd=tmp_path)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--quiet", "--no-compile",
+                    "fmpy==0.3.32", "numpy"], check=True, env=clean_env, cwd=tmp_path)
     fmus = tmp_path / "fmus"
     fmus.mkdir()
     for stem in ("HydraulicMount", "QuarterCar", "RoadProfile", "HydraulicMount_C4"):
