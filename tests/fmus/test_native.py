@@ -224,29 +224,30 @@ def test_native_coupled_class_c_run_equals_pythonfmu(fmu_dir, native_fmu_dir, mo
 
 # ------------------------------------------------------------------ Model Exchange
 @pytest.mark.slow
+@pytest.mark.parametrize("f", [10.0, 30.0])
 @pytest.mark.parametrize("design", ["C1", "C4", "C9"])
-def test_model_exchange_under_cvode_gives_the_exact_stiffness(native_fmu_dir, design):
+def test_model_exchange_under_cvode_gives_the_exact_stiffness(native_fmu_dir, design, f):
     """First harmonic of F over 4 periods after 0.5 s of a 0.1 mm sine at 10 and 30 Hz, integrated by
-    fmpy's CVode (rtol 1e-8, output interval 1e-5 s): |K*| within 0.2 %, loss angle within 0.2 deg."""
+    fmpy's CVode (rtol 1e-8, output interval 1e-5 s): |K*| within 0.2 %, loss angle within 0.2 deg.
+    (One test per design and frequency: each run is its own, so the six can run on any worker.)"""
     from fmu_mount.physics import HydraulicMount
 
     stem = "HydraulicMount" if design == "C1" else f"HydraulicMount_{design}"
     path = native_fmu_dir / f"{stem}.fmu"
     exact = HydraulicMount.from_design(design)
     X, dt = 1e-4, 1e-5
-    for f in (10.0, 30.0):
-        w, T = 2 * math.pi * f, 0.5 + 4 / f
-        t = np.arange(int(round(T / dt)) + 1) * dt
-        sig = np.zeros(len(t), dtype=[("time", float), ("x", float), ("v", float)])
-        sig["time"], sig["x"], sig["v"] = t, X * np.sin(w * t), X * w * np.cos(w * t)
-        r = simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8,
-                         stop_time=T, output_interval=dt, input=sig, output=["F"])
-        last = r["time"] > T - 4 / f + dt / 2  # 4 periods: 4/(f dt) samples, a whole number
-        tt, F = r["time"][last], r["F"][last]
-        K = 2 * (np.mean(F * np.sin(w * tt)) + 1j * np.mean(F * np.cos(w * tt))) / X
-        Ke = complex(exact.dynamic_stiffness(f))
-        assert abs(abs(K) / abs(Ke) - 1) < 2e-3, (f, abs(K), abs(Ke))
-        assert abs(math.degrees(np.angle(K) - np.angle(Ke))) < 0.2, f
+    w, T = 2 * math.pi * f, 0.5 + 4 / f
+    t = np.arange(int(round(T / dt)) + 1) * dt
+    sig = np.zeros(len(t), dtype=[("time", float), ("x", float), ("v", float)])
+    sig["time"], sig["x"], sig["v"] = t, X * np.sin(w * t), X * w * np.cos(w * t)
+    r = simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8,
+                     stop_time=T, output_interval=dt, input=sig, output=["F"])
+    last = r["time"] > T - 4 / f + dt / 2  # 4 periods: 4/(f dt) samples, a whole number
+    tt, F = r["time"][last], r["F"][last]
+    K = 2 * (np.mean(F * np.sin(w * tt)) + 1j * np.mean(F * np.cos(w * tt))) / X
+    Ke = complex(exact.dynamic_stiffness(f))
+    assert abs(abs(K) / abs(Ke) - 1) < 2e-3, (f, abs(K), abs(Ke))
+    assert abs(math.degrees(np.angle(K) - np.angle(Ke))) < 0.2, f
 
 
 def test_nominals_from_the_fmu(native_fmu_dir, tmp_path):
