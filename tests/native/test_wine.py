@@ -1,7 +1,8 @@
 """The win64 build runs, under wine, and gives the linux64 build's numbers bit for bit.
 
-Each native FMU's own sources/ (as listed in its model description) are cross-compiled for win64
-with ziglang (fmu_mount.toolchain), and so is the C host tests/fmus/c_host/host.c.  Debian's
+Each native FMU's own sources/ (the session's native build, ``native_fmu_dir``; as listed in its model
+description) are cross-compiled for win64 with ziglang (fmu_mount.toolchain), and so is the C host
+tests/fmus/c_host/host.c.  Debian's
 wine64 runs the Windows host against the DLL (WINEDEBUG=-all, the FMU folder as Z:/abs/path); the
 linux64 host runs against the FMU's linux64 binary with the same arguments and input rows.  Both
 read the inputs and print every output as the bits of the doubles (-x: the Windows C runtime's
@@ -24,7 +25,6 @@ import numpy as np
 import pytest
 
 from fmu_mount import toolchain as tc
-from fmu_mount.build.native import build_native_fmu
 from tests.support.wine import find_wine
 
 pytestmark = [pytest.mark.fmu, pytest.mark.slow]  # each test runs wine
@@ -40,8 +40,8 @@ def hosts(tmp_path_factory):
     return wine, linux, windows
 
 
-def _unpack(model, folder):
-    fmu = build_native_fmu(model, folder)
+def _unpack(fmu_dir, model, folder):
+    fmu = fmu_dir / f"{model}.fmu"
     root = folder / model
     with zipfile.ZipFile(fmu) as z:
         z.extractall(root)
@@ -78,16 +78,16 @@ def _run_both(hosts, root, model, guid, args, stdin=""):
     return a, b
 
 
-def test_road_profile_bit_for_bit(hosts, tmp_path):
-    root, guid, vr, outputs = _unpack("RoadProfile", tmp_path)
+def test_road_profile_bit_for_bit(hosts, native_fmu_dir, tmp_path):
+    root, guid, vr, outputs = _unpack(native_fmu_dir, "RoadProfile", tmp_path)
     args = ["0", "0.001", "3000", "-y", ",".join(outputs), "-s", f"{vr['road_class']}=D", "-i", f"{vr['seed']}=17"]
     a, b = _run_both(hosts, root, "RoadProfile", guid, args)
     assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
 
 
 @pytest.mark.parametrize("start", ["equilibrium", "rest"])
-def test_quarter_car_bit_for_bit(hosts, tmp_path, start):
-    root, guid, vr, outputs = _unpack("QuarterCar", tmp_path)
+def test_quarter_car_bit_for_bit(hosts, native_fmu_dir, tmp_path, start):
+    root, guid, vr, outputs = _unpack(native_fmu_dir, "QuarterCar", tmp_path)
     inputs = ["F", "F_rate", "h", "hdot", "F_exc"]
     rows = []
     for k in range(2001):
@@ -103,11 +103,11 @@ def test_quarter_car_bit_for_bit(hosts, tmp_path, start):
 
 @pytest.mark.parametrize("parameters", [{}, {"resistance_law": "paper", "decoupler_mode": "linear"}],
                          ids=["C1", "paper-linear"])
-def test_hydraulic_mount_bit_for_bit(hosts, tmp_path, parameters):
+def test_hydraulic_mount_bit_for_bit(hosts, native_fmu_dir, tmp_path, parameters):
     """The mount without its smooth limits (the limited decoupler and cavitation call the C library's
     exp and log1p, whose last bits differ between the two C libraries: measured 5.4e-16 of the range
     of the outputs with decoupler_mode = limited)."""
-    root, guid, vr, outputs = _unpack("HydraulicMount", tmp_path)
+    root, guid, vr, outputs = _unpack(native_fmu_dir, "HydraulicMount", tmp_path)
     rows = []
     for k in range(2001):
         t = k * 1e-3
