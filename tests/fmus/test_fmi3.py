@@ -25,7 +25,7 @@ from fmu_mount.build import check_fmu, design_start_values
 from fmu_mount.cosim.drive import drive_fmu
 from fmu_mount.cosim.fmi3_instance import Fmi3Instance
 from fmu_mount.native import MODEL_FILES
-from fmu_mount.build.native import build_native_fmu, table
+from fmu_mount.build.native import table
 from fmu_mount.build.fmi3 import FMI3_PLATFORM, build_fmi3_fmu
 from fmu_mount.build.fmi3 import ARRAYS, time_vr
 from fmu_mount.physics import HydraulicMount
@@ -48,18 +48,18 @@ def _fmi3_function_names():
 
 
 @pytest.fixture(scope="module")
-def native_fmus(tmp_path_factory):
-    """{(version, stem): path} of the native FMUs, FMI 2.0 and 3.0, every model and the C4 mount."""
+def native_fmus(native_fmu_dir, tmp_path_factory):
+    """{(version, stem): path} of the native FMUs, FMI 2.0 and 3.0, every model and the C4 mount: the FMI 2.0
+    ones are the session's (``native_fmu_dir``), the FMI 3.0 ones built here without reference results
+    (test_build_is_deterministic compares a build's bytes with them)."""
     d = tmp_path_factory.mktemp("native_fmi3")
     out = {}
     for model in MODEL_FILES:
-        out[2, model] = build_native_fmu(model, d / "fmi2")
+        out[2, model] = native_fmu_dir / f"{model}.fmu"
         out[3, model] = build_fmi3_fmu(model, d / "fmi3")
-    c4 = design_start_values("C4")
-    out[2, "HydraulicMount_C4"] = build_native_fmu("HydraulicMount", d / "fmi2", stem="HydraulicMount_C4",
-                                                   start_values=c4)
+    out[2, "HydraulicMount_C4"] = native_fmu_dir / "HydraulicMount_C4.fmu"
     out[3, "HydraulicMount_C4"] = build_fmi3_fmu("HydraulicMount", d / "fmi3", stem="HydraulicMount_C4",
-                                                 start_values=c4)
+                                                 start_values=design_start_values("C4"))
     return out
 
 
