@@ -84,9 +84,10 @@ def native_fmu_dir(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def native_fmi3_fmu_dir(tmp_path_factory) -> Path:
-    """Folder with the FMI 3.0 native FMUs (``build_fmus.py --runtime native --fmi-version 3``) of the
-    three models."""
-    return _built_once(tmp_path_factory, "fmus_native_fmi3", ["--runtime", "native", "--fmi-version", "3"])
+    """Folder with the FMI 3.0 native FMUs (``build_fmus.py --runtime native --fmi-version 3``) of every
+    model that has a C model file, and HydraulicMount_C4.fmu."""
+    return _built_once(tmp_path_factory, "fmus_native_fmi3", ["--runtime", "native", "--fmi-version", "3",
+                                                              "--design", "C4"])
 
 
 @pytest.fixture(params=["python", "native"])

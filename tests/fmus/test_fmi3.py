@@ -175,7 +175,7 @@ def test_cs_step_same_as_fmi2(native_fmus, parameters, step_m):
 # ------------------------------------------------------------------ Model Exchange
 @pytest.mark.slow
 @pytest.mark.parametrize("design", DESIGNS)
-def test_model_exchange_dynamic_stiffness(native_fmus, design):
+def test_model_exchange_dynamic_stiffness(native_fmu_dir, native_fmi3_fmu_dir, design):
     """fmpy's CVode on the FMI 3.0 Model Exchange interface: K* at 15 Hz (1 mm) within 0.2 % in
     magnitude and 0.2 deg in loss angle of the exact model; the FMI 2.0 run's K* bit for bit.
 
@@ -186,7 +186,9 @@ def test_model_exchange_dynamic_stiffness(native_fmus, design):
     benchmarks/fmi3_accuracy.py): C1 +0.048 % / -0.017 deg, C4 +0.033 % / +0.048 deg; at rtol 1e-6
     the same C1 run is 0.59 % off, CVode's error control too loose for a 0.2 % check."""
     f = 15.0
-    K = {version: dwell_model_exchange(_mount(native_fmus, version, design), f, 1e-3) for version in (2, 3)}
+    stem = "HydraulicMount" if design == "C1" else f"HydraulicMount_{design}"  # the session's FMUs: any worker
+    K = {version: dwell_model_exchange(folder / f"{stem}.fmu", f, 1e-3)
+         for version, folder in ((2, native_fmu_dir), (3, native_fmi3_fmu_dir))}
     assert K[3] == K[2]  # the same derivatives and nominals as FMI 2.0: the same run, bit for bit
     K = K[3]
     Ke = complex(HydraulicMount.from_design(design).dynamic_stiffness(f))
