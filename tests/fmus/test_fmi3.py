@@ -25,7 +25,7 @@ from fmu_mount.build import check_fmu, design_start_values
 from fmu_mount.cosim.drive import drive_fmu
 from fmu_mount.cosim.fmi3_instance import Fmi3Instance
 from fmu_mount.native import MODEL_FILES
-from fmu_mount.build.native import build_native_fmu, table
+from fmu_mount.build.native import table
 from fmu_mount.build.fmi3 import FMI3_PLATFORM, build_fmi3_fmu
 from fmu_mount.build.fmi3 import ARRAYS, time_vr
 from fmu_mount.physics import HydraulicMount
@@ -48,18 +48,18 @@ def _fmi3_function_names():
 
 
 @pytest.fixture(scope="module")
-def native_fmus(tmp_path_factory):
-    """{(version, stem): path} of the native FMUs, FMI 2.0 and 3.0, every model and the C4 mount."""
+def native_fmus(native_fmu_dir, tmp_path_factory):
+    """{(version, stem): path} of the native FMUs, FMI 2.0 and 3.0, every model and the C4 mount: the FMI 2.0
+    ones are the session's (``native_fmu_dir``), the FMI 3.0 ones built here without reference results
+    (test_build_is_deterministic compares a build's bytes with them)."""
     d = tmp_path_factory.mktemp("native_fmi3")
     out = {}
     for model in MODEL_FILES:
-        out[2, model] = build_native_fmu(model, d / "fmi2")
+        out[2, model] = native_fmu_dir / f"{model}.fmu"
         out[3, model] = build_fmi3_fmu(model, d / "fmi3")
-    c4 = design_start_values("C4")
-    out[2, "HydraulicMount_C4"] = build_native_fmu("HydraulicMount", d / "fmi2", stem="HydraulicMount_C4",
-                                                   start_values=c4)
+    out[2, "HydraulicMount_C4"] = native_fmu_dir / "HydraulicMount_C4.fmu"
     out[3, "HydraulicMount_C4"] = build_fmi3_fmu("HydraulicMount", d / "fmi3", stem="HydraulicMount_C4",
-                                                 start_values=c4)
+                                                 start_values=design_start_values("C4"))
     return out
 
 
@@ -173,8 +173,9 @@ def test_cs_step_same_as_fmi2(native_fmus, parameters, step_m):
 
 
 # ------------------------------------------------------------------ Model Exchange
+@pytest.mark.slow
 @pytest.mark.parametrize("design", DESIGNS)
-def test_model_exchange_dynamic_stiffness(native_fmus, design):
+def test_model_exchange_dynamic_stiffness(native_fmu_dir, native_fmi3_fmu_dir, design):
     """fmpy's CVode on the FMI 3.0 Model Exchange interface: K* at 15 Hz (1 mm) within 0.2 % in
     magnitude and 0.2 deg in loss angle of the exact model; the FMI 2.0 run's K* bit for bit.
 
@@ -185,7 +186,9 @@ def test_model_exchange_dynamic_stiffness(native_fmus, design):
     benchmarks/fmi3_accuracy.py): C1 +0.048 % / -0.017 deg, C4 +0.033 % / +0.048 deg; at rtol 1e-6
     the same C1 run is 0.59 % off, CVode's error control too loose for a 0.2 % check."""
     f = 15.0
-    K = {version: dwell_model_exchange(_mount(native_fmus, version, design), f, 1e-3) for version in (2, 3)}
+    stem = "HydraulicMount" if design == "C1" else f"HydraulicMount_{design}"  # the session's FMUs: any worker
+    K = {version: dwell_model_exchange(folder / f"{stem}.fmu", f, 1e-3)
+         for version, folder in ((2, native_fmu_dir), (3, native_fmi3_fmu_dir))}
     assert K[3] == K[2]  # the same derivatives and nominals as FMI 2.0: the same run, bit for bit
     K = K[3]
     Ke = complex(HydraulicMount.from_design(design).dynamic_stiffness(f))
@@ -436,6 +439,7 @@ def test_coupled_class_c_run_same_as_fmi2(native_fmus, mode):
     assert np.ptp(runs[3]["mount.F"]) > 10.0  # the road excites the mount: not a trivial comparison
 
 
+@pytest.mark.slow
 def test_build_fmus_cli_fmi_version_3(tmp_path):
     """`python build_fmus.py --out DIR --runtime native --fmi-version 3` writes the three FMI 3.0 FMUs
     (valid, with their reference results); --fmi-version 3 without --runtime native is refused."""
@@ -455,6 +459,7 @@ def test_build_fmus_cli_fmi_version_3(tmp_path):
     assert not (tmp_path / "bad" / "HydraulicMount.fmu").exists()
 
 
+@pytest.mark.slow
 def test_platforms_give_every_fmi3_folder_with_every_function(tmp_path):
     """--platforms linux64,win64,darwin64 (as for FMI 2.0): binaries in x86_64-linux, x86_64-windows,
     x86_64-darwin and aarch64-darwin (one thin slice each), every one exporting every function of
@@ -502,6 +507,7 @@ def test_fmi3_instance_sets_by_name_and_names_what_is_wrong(native_fmus):
         inst.close()
 
 
+@pytest.mark.slow
 def test_win64_binary_under_wine_gives_the_linux_numbers(tmp_path):
     """The x86_64-windows binary of an FMI 3.0 FMU built with --platforms linux64,win64, driven by the
     Windows build of host3.c under wine, gives the x86_64-linux binary's outputs bit for bit (inputs
