@@ -192,7 +192,6 @@ def main(argv=None) -> int:
     rows.append(("(2) harmonic balance per point, 32 harmonics, cold start", f"{1e3 * cpu / n:.2f} ms CPU", ""))
     K_hb = np.array([s.K for s in sols32])
     dk = np.abs(K_df) / np.abs(K_hb) - 1
-    dphi = loss_angle_deg(K_df) - loss_angle_deg(K_hb)
     worst = int(np.argmax(np.abs(dk)))
     rows.append(("(3) describing function - harmonic balance, largest deviation of the stiffness / loss angle "
                  f"(worst at {f[worst]:.3g} Hz, {1e3 * X[worst]:g} mm)", deviation(K_df, K_hb), ""))

@@ -1,4 +1,5 @@
-"""pyflakes on fmu_mount: no unused name, undefined name or unparsable annotation.
+"""pyflakes on fmu_mount, the tests and the benchmarks: no unused name, undefined name or unparsable
+annotation.
 
 An unused local or import is either dead code or a value a result should have used (claims_road's
 engine-mode frequency, claims_frequency's figure helper were both dead).  pyflakes is in the ``test``
@@ -13,12 +14,13 @@ from pathlib import Path
 
 from pyflakes import checker, messages
 
-PACKAGE = Path(__file__).resolve().parents[1] / "fmu_mount"
+ROOT = Path(__file__).resolve().parents[1]
+CHECKED = ("fmu_mount", "tests", "benchmarks")
 
 
 def test_pyflakes_reports_nothing():
     found = []
-    for path in sorted(PACKAGE.rglob("*.py")):
+    for path in sorted(p for folder in CHECKED for p in (ROOT / folder).rglob("*.py")):
         tree = ast.parse(path.read_text(), str(path))
         for m in checker.Checker(tree, filename=str(path)).messages:
             if path.name == "__init__.py" and isinstance(m, messages.UnusedImport):

@@ -138,9 +138,6 @@ class Powertrain(_support.Slave):
     def _construct(self):
         return linear_system(self._phys, self._par)
 
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = float(start_time)
-
     def exit_initialization_mode(self):
         self._build()  # validates; reports and raises if invalid
         self._y[:] = 0.0

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from fmu_mount.fit import FitError, MeasuredTable, fit_mount, read_time_series
-from fmu_mount.fit.data import dwell_first_harmonic
 from fmu_mount.fit.estimate import model_stiffness
 from fmu_mount.physics.amplitude import harmonic_balance
 from fmu_mount.physics.flat import mount_from_flat

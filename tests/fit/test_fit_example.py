@@ -1,7 +1,6 @@
 """The "done when" fit: the shipped example (a two-channel mount unlike the paper's, data from the
 time-domain reference with 1 % / 0.5 deg noise) fitted through the command line from a start 2x off."""
 import json
-import math
 import sys
 import tomllib
 from pathlib import Path

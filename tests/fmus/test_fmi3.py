@@ -25,9 +25,8 @@ from fmu_mount.build import check_fmu, design_start_values
 from fmu_mount.cosim.drive import drive_fmu
 from fmu_mount.cosim.fmi3_instance import Fmi3Instance
 from fmu_mount.native import MODEL_FILES
-from fmu_mount.build.native import table
 from fmu_mount.build.fmi3 import FMI3_PLATFORM, build_fmi3_fmu
-from fmu_mount.build.fmi3 import ARRAYS, time_vr
+from fmu_mount.build.fmi3 import ARRAYS
 from fmu_mount.physics import HydraulicMount
 from fmu_mount.rig import dwell_model_exchange
 from tests.support.fmi3_instance import Slave3

@@ -278,14 +278,18 @@ def test_extreme_road_parameters_fail_initialisation_in_pythonfmu(fmu_dir, name,
         inst.close(terminate=False)
 
 
-def test_extreme_start_time_is_refused_in_both_runtimes(native_fmu_dir, fmu_dir):
-    native = Instance(native_fmu_dir / "RoadProfile.fmu", "road")
+@pytest.mark.parametrize("stem", ["RoadProfile", "Powertrain"])
+def test_extreme_start_time_is_refused_in_both_runtimes(native_fmu_dir, fmu_dir, stem):
+    """A start time beyond |t| <= TIME_MAX: fmi2Error from the native setupExperiment; the pythonfmu FMU
+    (which cannot refuse there) logs it and fails initialisation, the Powertrain's too (it took any
+    start time before)."""
+    native = Instance(native_fmu_dir / f"{stem}.fmu", "road")
     try:
         assert native.call(native.fmu.setupExperiment, startTime=1e308) == ERROR
         assert "|startTime| <= 1000000000 s" in native.errors()[-1]
     finally:
         native.close(terminate=False)
-    python = Instance(fmu_dir / "RoadProfile.fmu", "road")
+    python = Instance(fmu_dir / f"{stem}.fmu", "road")
     try:
         assert python.init(t0=1e308) != OK
         assert any("start time 1e+308 s is invalid" in m for m in python.errors())
