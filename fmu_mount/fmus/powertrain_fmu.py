@@ -29,10 +29,11 @@ from importlib.util import module_from_spec, spec_from_file_location
 import numpy as np
 from pythonfmu import DefaultExperiment
 
-if "_support" not in globals():  # slave_support.py beside this script, once per module: see its docstring
-    _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
-    _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
-    _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
+# slave_support.py of this FMU (a re-run: sys.path[0]), once per module and folder: see its docstring
+_here = os.path.abspath(sys.path[0] if globals() is not locals() else os.path.dirname(os.path.abspath(__file__)))
+if os.path.dirname(getattr(globals().get("_support"), "__file__", "")) != _here:
+    _spec = spec_from_file_location("fmu_mount_slave_support", os.path.join(_here, "slave_support.py"))
+    _support = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
 
 _T = _support.table
 INPUTS, OUTPUT_DEPENDENCIES, INITIAL_DEPENDENCIES = _T.io_dependencies(_T.powertrain_io())

@@ -37,10 +37,11 @@ from importlib.util import module_from_spec, spec_from_file_location
 import numpy as np
 from pythonfmu import DefaultExperiment
 
-if "_support" not in globals():  # slave_support.py beside this script, once per module: see its docstring
-    _paths = [os.path.join(str(d), "slave_support.py") for d in (os.path.dirname(os.path.abspath(__file__)), *sys.path) if d]
-    _spec = spec_from_file_location("fmu_mount_slave_support", next(filter(os.path.isfile, _paths), _paths[0]))
-    _support = globals()["_support"] = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
+# slave_support.py of this FMU (a re-run: sys.path[0]), once per module and folder: see its docstring
+_here = os.path.abspath(sys.path[0] if globals() is not locals() else os.path.dirname(os.path.abspath(__file__)))
+if os.path.dirname(getattr(globals().get("_support"), "__file__", "")) != _here:
+    _spec = spec_from_file_location("fmu_mount_slave_support", os.path.join(_here, "slave_support.py"))
+    _support = _spec.loader.exec_module(_module := module_from_spec(_spec)) or _module
 
 
 class QuarterCar(_support.Slave):
@@ -116,9 +117,10 @@ class QuarterCar(_support.Slave):
             self._out = out
         return out
 
-    # set_real, get_real and do_step are the hot path: they keep pythonfmu's references themselves
-    # (see slave_support.keep_on_raise) rather than through a wrapper: one Python call less per FMI call
-    @_support.hot
+    # set_real, get_real and do_step are the hot path: they keep pythonfmu's references themselves (see
+    # slave_support.keep_on_raise) rather than through a wrapper: one Python call less per FMI call
+    HOT_CALLS = ("set_real", "do_step")  # and the base class's get_real
+
     def set_real(self, vrs, values):
         try:
             slots, z, zs = self._input_slots, self._z, self._z_spare
@@ -140,7 +142,6 @@ class QuarterCar(_support.Slave):
 
 
     # ------------------------------------------------------------ stepping
-    @_support.hot
     def do_step(self, current_time, step_size):
         """One communication step; False (fmi2Discard) leaves state, time and outputs unchanged.
 

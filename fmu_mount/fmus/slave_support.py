@@ -14,11 +14,17 @@ builder's ``get_model_class``), and so what each script keeps:
   dict as globals and a fresh dict as locals; the class used is the one, among the classes left in those
   locals, whose MRO reaches ``Fmi2Slave`` deepest, taken from the module by that name.  So each script
   loads this file itself (no import of a shared name: the first FMU's copy would serve every other), once
-  per module (``"_support" not in globals()``): from the script's folder, else from ``sys.path``, where
-  pythonfmu puts the FMU's resources when it re-runs the script in the module of another version's FMU
-  with this stem (``__file__`` then names that one's folder); and ends with :func:`finish`
-  (:func:`settle_rerun` on a re-run).  A slave derives from :class:`Slave`: the MRO rule finds it (0.7.0's
-  binary has no regex on the source, whatever older pythonfmu docs say);
+  per module and FMU folder: from the script's folder at the import, from ``sys.path[0]`` on a re-run
+  (pythonfmu has just put this FMU's resources there; ``__file__`` is the module's, which may be another
+  FMU's of the same stem, even one built by another fmu-mount version).  Another FMU's support is loaded
+  as a local of the re-run only, so the module's own (which its class's methods use) is never replaced;
+  and the class body refers to no support name (``HOT_CALLS`` is a plain tuple), because a class body
+  sees the module's globals, not the re-run's locals.  Each script ends with :func:`finish`
+  (:func:`settle_rerun` on a re-run: pythonfmu gets the module's class, the documented module-cache
+  defect of pythonfmu 0.7.0: a second FMU of the same stem runs the first one's class on its own
+  resources; the re-run of either version's script in the other's module raises nothing, where a raise
+  crashes the host in pythonfmu's C++).  A slave derives from :class:`Slave`: the MRO rule finds it
+  (0.7.0's binary has no regex on the source, whatever older pythonfmu docs say);
 * no ``from __future__`` import (pythonfmu may prepend code to the script);
 * ``description`` and ``default_experiment`` as class attributes (pythonfmu's ``to_xml``).
 """
@@ -406,18 +412,15 @@ def keep_on_raise(method):
     return call
 
 
-def hot(method):
-    """Mark ``method`` (one pythonfmu calls) as appending to :data:`RAISED` itself when it raises: one
-    Python call less per FMI call than the :func:`keep_on_raise` wrapper :func:`finish` gives the others."""
-    method.keeps_references = True
-    return method
-
-
-def wrap_calls(cls):
-    """Wrap the methods pythonfmu calls in :func:`keep_on_raise`, except the :func:`hot` ones."""
+def wrap_calls(cls, hot=()):
+    """Wrap the methods pythonfmu calls in :func:`keep_on_raise`, except the hot ones, which append to
+    :data:`RAISED` themselves when they raise (one Python call less per FMI call): those a class lists in
+    ``HOT_CALLS``, those marked ``keeps_references`` and ``hot`` (how the scripts of FMUs built before
+    the base class call this on pythonfmu's re-run in this module: see :func:`settle_rerun`)."""
+    hot = set(hot) | set(getattr(cls, "HOT_CALLS", ()))
     for name in PYTHONFMU_CALLS:
         method = getattr(cls, name)
-        if not getattr(method, "keeps_references", False):
+        if name not in hot and not getattr(method, "keeps_references", False):
             setattr(cls, name, keep_on_raise(method))
 
 
