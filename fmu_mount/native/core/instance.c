@@ -90,10 +90,8 @@ void model_log(ModelInstance *m, ModelStatus status, const char *format, ...) {
     va_end(ap);
 }
 
-void instance_log_before(const ModelLogger *logger, const ModelWords *words, const char *instance_name,
-                         const char *format, ...) {
+void instance_log_before(const ModelLogger *logger, const char *instance_name, const char *format, ...) {
     va_list ap;
-    (void)words;
     va_start(ap, format);
     vlog(logger, 1, instance_name ? instance_name : "?", MODEL_ERROR, format, ap);
     va_end(ap);
@@ -389,11 +387,11 @@ ModelInstance *instance_new(const char *fn, const char *name, ModelInterface typ
                             const char *token_word, const ModelLogger *logger, const ModelWords *words,
                             int logging_on) {
     if (!name || !*name) {
-        instance_log_before(logger, words, name, "%s: the instance name must not be empty", fn);
+        instance_log_before(logger, name, "%s: the instance name must not be empty", fn);
         return NULL;
     }
     if (!token || strcmp(token, MODEL_GUID) != 0) {
-        instance_log_before(logger, words, name, "%s: %s '%s' is not this FMU's '%s'", fn, token_word,
+        instance_log_before(logger, name, "%s: %s '%s' is not this FMU's '%s'", fn, token_word,
                             token ? token : "(null)", MODEL_GUID);
         return NULL;
     }
@@ -402,7 +400,7 @@ ModelInstance *instance_new(const char *fn, const char *name, ModelInterface typ
     if (!m || !copy) {
         free(m);
         free(copy);
-        instance_log_before(logger, words, name, "%s: out of memory", fn);
+        instance_log_before(logger, name, "%s: out of memory", fn);
         return NULL;
     }
     strcpy(copy, name);

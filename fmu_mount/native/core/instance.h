@@ -19,8 +19,7 @@
 #define INSTANCE_STATUS_PHASES (PHASE_STEP_COMPLETE | PHASE_STEP_FAILED | PHASE_TERMINATED)
 
 /* An error message before there is an instance (instantiation refused by the adapter). */
-void instance_log_before(const ModelLogger *logger, const ModelWords *words, const char *instance_name,
-                         const char *format, ...);
+void instance_log_before(const ModelLogger *logger, const char *instance_name, const char *format, ...);
 
 /* A new instance (start values set, phase Instantiated), or NULL after logging why: an empty name, a
  * token that is not MODEL_GUID (`token_word`: "GUID", "instantiation token"), no memory. */

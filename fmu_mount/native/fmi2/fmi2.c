@@ -58,7 +58,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         logger.host_env = functions->componentEnvironment;
     }
     if (fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) {
-        instance_log_before(&logger, &WORDS, instanceName, "fmi2Instantiate: unknown fmuType %d", (int)fmuType);
+        instance_log_before(&logger, instanceName, "fmi2Instantiate: unknown fmuType %d", (int)fmuType);
         return NULL;
     }
     return instance_new("fmi2Instantiate", instanceName, (ModelInterface)fmuType, fmuGUID, "GUID", &logger, &WORDS,

@@ -194,12 +194,12 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     (void)earlyReturnAllowed; /* a step never returns early */
     (void)requiredIntermediateVariables, (void)intermediateUpdate;
     if (eventModeUsed) {
-        instance_log_before(&logger, &WORDS, instanceName, "fmi3InstantiateCoSimulation: eventModeUsed = true, but "
+        instance_log_before(&logger, instanceName, "fmi3InstantiateCoSimulation: eventModeUsed = true, but "
                             "this FMU has no event mode (hasEventMode=\"false\")");
         return NULL;
     }
     if (nRequiredIntermediateVariables > 0) {
-        instance_log_before(&logger, &WORDS, instanceName, "fmi3InstantiateCoSimulation: %zu intermediate variables "
+        instance_log_before(&logger, instanceName, "fmi3InstantiateCoSimulation: %zu intermediate variables "
                             "required, but this FMU provides no intermediate update", nRequiredIntermediateVariables);
         return NULL;
     }
@@ -217,7 +217,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     ModelLogger logger = logger_of(instanceEnvironment, logMessage);
     (void)instantiationToken, (void)resourcePath, (void)visible, (void)loggingOn;
     (void)clockUpdate, (void)lockPreemption, (void)unlockPreemption;
-    instance_log_before(&logger, &WORDS, instanceName, "fmi3InstantiateScheduledExecution: this FMU offers Model "
+    instance_log_before(&logger, instanceName, "fmi3InstantiateScheduledExecution: this FMU offers Model "
                         "Exchange and Co-Simulation only");
     return NULL;
 }
